@@ -1,0 +1,37 @@
+//! `bodymark methods`: list methods, landmark sets and landmarks.
+
+use super::Global;
+use bodymark_data::catalog;
+
+/// Arguments of `bodymark methods`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Also list every landmark with its definition.
+    #[arg(long)]
+    pub landmarks: bool,
+}
+
+/// Run `bodymark methods`.
+pub fn run(args: Args, _g: &Global) -> anyhow::Result<()> {
+    println!("methods:");
+    for m in bodymark_landmark::METHODS {
+        let kind = match (m.train.is_some(), m.builtin.is_some()) {
+            (true, true) => "trainable, built-in model",
+            (true, false) => "trainable",
+            (false, _) => "rule-based",
+        };
+        println!("  {:<14} {} ({kind})", m.name, m.summary);
+    }
+    println!("landmark sets:");
+    for s in catalog::SET_NAMES {
+        let n = catalog::landmark_set(s)?.len();
+        println!("  {s:<8} {n} landmarks");
+    }
+    if args.landmarks {
+        println!("landmarks:");
+        for d in &catalog::LANDMARKS {
+            println!("  {:<16} {}", d.name, d.definition);
+        }
+    }
+    Ok(())
+}

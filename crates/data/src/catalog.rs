@@ -1,0 +1,551 @@
+//! The landmark catalog and body-part label sets (`docs/landmarks.md`).
+//!
+//! `_l` / `_r` is always the **subject's own** left / right.
+
+use crate::{Error, Result};
+
+/// Which side of the body a landmark is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Side {
+    /// On the mid-sagittal plane.
+    Mid,
+    /// Subject's left.
+    Left,
+    /// Subject's right.
+    Right,
+}
+
+/// One landmark of the catalog.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LandmarkDef {
+    /// The catalog name, e.g. `knee_l`.
+    pub name: &'static str,
+    /// Side of the body.
+    pub side: Side,
+    /// Definition in the standing reference posture.
+    pub definition: &'static str,
+    /// ISO 7250-1 / ISO 8559-1 / CAESAR name.
+    pub iso: &'static str,
+}
+
+impl LandmarkDef {
+    /// The mirror landmark's name (`knee_l` ↔ `knee_r`), or `None` on the mid-line.
+    pub fn mirror(&self) -> Option<&'static str> {
+        mirror_name(self.name)
+    }
+    /// Index of this landmark in [`LANDMARKS`].
+    pub fn index(&self) -> usize {
+        landmark_index(self.name).expect("catalog entries are in the catalog")
+    }
+}
+
+macro_rules! mid {
+    ($n:literal, $d:literal, $iso:literal) => {
+        LandmarkDef {
+            name: $n,
+            side: Side::Mid,
+            definition: $d,
+            iso: $iso,
+        }
+    };
+}
+macro_rules! pair {
+    ($l:literal, $r:literal, $d:literal, $iso:literal) => {
+        [
+            LandmarkDef {
+                name: $l,
+                side: Side::Left,
+                definition: $d,
+                iso: $iso,
+            },
+            LandmarkDef {
+                name: $r,
+                side: Side::Right,
+                definition: $d,
+                iso: $iso,
+            },
+        ]
+    };
+}
+
+const fn flat(pairs: [[LandmarkDef; 2]; 18]) -> [LandmarkDef; 36] {
+    let mut out = [pairs[0][0]; 36];
+    let mut i = 0;
+    while i < 18 {
+        out[2 * i] = pairs[i][0];
+        out[2 * i + 1] = pairs[i][1];
+        i += 1;
+    }
+    out
+}
+
+const MID: [LandmarkDef; 8] = [
+    mid!(
+        "head_top",
+        "highest point of the head in the mid-sagittal plane (vertex)",
+        "Vertex"
+    ),
+    mid!(
+        "nose_tip",
+        "most anterior point of the nose (pronasale)",
+        "Pronasale"
+    ),
+    mid!("mouth", "midpoint of the lip line (stomion)", "Stomion"),
+    mid!(
+        "chin",
+        "lowest point of the chin in the mid-sagittal plane (menton)",
+        "Menton / Gnathion"
+    ),
+    mid!(
+        "neck_front",
+        "jugular notch, top of the sternum (suprasternale)",
+        "Suprasternale"
+    ),
+    mid!(
+        "neck_back",
+        "tip of the spinous process of the 7th cervical vertebra (cervicale)",
+        "Cervicale"
+    ),
+    mid!("navel", "centre of the umbilicus (omphalion)", "Omphalion"),
+    mid!(
+        "crotch",
+        "lowest point of the torso between the legs (crotch point)",
+        "Crotch"
+    ),
+];
+
+const PAIRS: [LandmarkDef; 36] = flat([
+    pair!(
+        "eye_l",
+        "eye_r",
+        "centre of the closed or open eye, on the surface (pupil point)",
+        "Pupil / Ectocanthus proxy"
+    ),
+    pair!(
+        "ear_l",
+        "ear_r",
+        "centre of the outer ear (tragion region, most lateral ear point)",
+        "Tragion"
+    ),
+    pair!(
+        "acromion_l",
+        "acromion_r",
+        "most lateral point of the top of the shoulder (acromion)",
+        "Acromion"
+    ),
+    pair!(
+        "axilla_l",
+        "axilla_r",
+        "apex of the armpit, highest point of the axillary hollow",
+        "Axilla (anterior/posterior mid)"
+    ),
+    pair!(
+        "nipple_l",
+        "nipple_r",
+        "centre of the nipple; on women the bust point",
+        "Thelion / Bust point"
+    ),
+    pair!(
+        "elbow_l",
+        "elbow_r",
+        "lateral epicondyle of the humerus, outside of the elbow (radiale region)",
+        "Radiale / Humeral lateral epicondyle"
+    ),
+    pair!(
+        "elbow_inner_l",
+        "elbow_inner_r",
+        "centre of the crease on the inside (anterior) of the elbow",
+        "Cubital fossa"
+    ),
+    pair!(
+        "wrist_l",
+        "wrist_r",
+        "radial styloid, thumb side of the wrist (stylion)",
+        "Stylion / Radial styloid"
+    ),
+    pair!(
+        "knuckle_l",
+        "knuckle_r",
+        "back of the hand over the head of the 3rd metacarpal (proximal phalanx base)",
+        "Metacarpale III"
+    ),
+    pair!(
+        "fingertip_l",
+        "fingertip_r",
+        "tip of the middle finger (dactylion)",
+        "Dactylion"
+    ),
+    pair!(
+        "waist_l",
+        "waist_r",
+        "side of the natural waist, narrowest level of the torso, on the lateral midline",
+        "Waist, lateral"
+    ),
+    pair!(
+        "iliocristale_l",
+        "iliocristale_r",
+        "highest palpable point of the iliac crest, on the lateral midline",
+        "Iliocristale"
+    ),
+    pair!(
+        "hip_l",
+        "hip_r",
+        "most lateral point of the greater trochanter (trochanterion)",
+        "Trochanterion"
+    ),
+    pair!(
+        "knee_l",
+        "knee_r",
+        "centre of the front of the knee cap (patella)",
+        "Mid-patella"
+    ),
+    pair!(
+        "knee_inner_l",
+        "knee_inner_r",
+        "most medial point of the knee (medial femoral epicondyle region)",
+        "Femoral medial epicondyle"
+    ),
+    pair!(
+        "ankle_l",
+        "ankle_r",
+        "most lateral point of the lateral malleolus",
+        "Lateral malleolus"
+    ),
+    pair!(
+        "heel_l",
+        "heel_r",
+        "most posterior point of the heel (calcaneus)",
+        "Calcaneus, posterior"
+    ),
+    pair!(
+        "toe_l",
+        "toe_r",
+        "tip of the big toe (hallux, acropodion)",
+        "Acropodion"
+    ),
+]);
+
+const fn concat<const A: usize, const B: usize>(
+    a: [LandmarkDef; A],
+    b: [LandmarkDef; B],
+) -> [LandmarkDef; 44] {
+    let mut out = [a[0]; 44];
+    let mut i = 0;
+    while i < A {
+        out[i] = a[i];
+        i += 1;
+    }
+    let mut j = 0;
+    while j < B {
+        out[A + j] = b[j];
+        j += 1;
+    }
+    out
+}
+
+/// All 44 landmarks: the 8 mid-line ones first, then the 18 pairs as (left, right).
+pub const LANDMARKS: [LandmarkDef; 44] = concat(MID, PAIRS);
+
+/// The names of the named landmark sets, for help texts.
+pub const SET_NAMES: [&str; 4] = ["all", "seed17", "seed16", "seed8"];
+
+const SEED17: [&str; 17] = [
+    "head_top",
+    "nose_tip",
+    "neck_back",
+    "navel",
+    "crotch",
+    "acromion_l",
+    "acromion_r",
+    "elbow_l",
+    "elbow_r",
+    "wrist_l",
+    "wrist_r",
+    "knee_l",
+    "knee_r",
+    "heel_l",
+    "heel_r",
+    "toe_l",
+    "toe_r",
+];
+const SEED16: [&str; 16] = [
+    "knuckle_l",
+    "knuckle_r",
+    "elbow_l",
+    "elbow_r",
+    "acromion_l",
+    "acromion_r",
+    "iliocristale_l",
+    "iliocristale_r",
+    "hip_l",
+    "hip_r",
+    "knee_l",
+    "knee_r",
+    "heel_l",
+    "heel_r",
+    "toe_l",
+    "toe_r",
+];
+const SEED8: [&str; 8] = [
+    "head_top",
+    "crotch",
+    "fingertip_l",
+    "fingertip_r",
+    "elbow_l",
+    "elbow_r",
+    "heel_l",
+    "heel_r",
+];
+
+/// Look a landmark up by name.
+pub fn landmark(name: &str) -> Option<&'static LandmarkDef> {
+    LANDMARKS.iter().find(|d| d.name == name)
+}
+
+/// Index of a landmark in [`LANDMARKS`].
+pub fn landmark_index(name: &str) -> Option<usize> {
+    LANDMARKS.iter().position(|d| d.name == name)
+}
+
+/// The mirror name of a landmark or part (`x_l` ↔ `x_r`); `None` when it has no side.
+pub fn mirror_name(name: &str) -> Option<&'static str> {
+    let other = if let Some(stem) = name.strip_suffix("_l") {
+        format!("{stem}_r")
+    } else if let Some(stem) = name.strip_suffix("_r") {
+        format!("{stem}_l")
+    } else {
+        return None;
+    };
+    LANDMARKS
+        .iter()
+        .map(|d| d.name)
+        .chain(PARTS14)
+        .find(|n| *n == other)
+}
+
+fn closest_name<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    let best = candidates
+        .into_iter()
+        .map(|c| (levenshtein(name, c), c))
+        .min_by_key(|(d, _)| *d);
+    match best {
+        Some((d, c)) if d <= 3 => format!("; did you mean '{c}'?"),
+        _ => String::new(),
+    }
+}
+
+fn levenshtein(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, cb) in b.iter().enumerate() {
+            cur[j + 1] = (prev[j] + usize::from(ca != *cb))
+                .min(prev[j + 1] + 1)
+                .min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// Check a landmark name against the catalog.
+///
+/// # Errors
+/// [`Error::UnknownName`] naming `context` and suggesting the closest catalog name.
+pub fn check_landmark(name: &str, context: &str) -> Result<&'static LandmarkDef> {
+    landmark(name).ok_or_else(|| Error::UnknownName {
+        context: context.to_string(),
+        kind: "landmark",
+        name: name.to_string(),
+        hint: closest_name(name, LANDMARKS.iter().map(|d| d.name)),
+    })
+}
+
+/// Resolve a landmark set: a set name (`all`, `seed17`, `seed16`, `seed8`) or a comma-separated
+/// list of catalog names. The result is in catalog order, without duplicates.
+///
+/// # Errors
+/// [`Error::UnknownName`] for an unknown set or landmark name.
+pub fn landmark_set(spec: &str) -> Result<Vec<&'static str>> {
+    let names: Vec<&'static str> = match spec.trim() {
+        "all" => LANDMARKS.iter().map(|d| d.name).collect(),
+        "seed17" => SEED17.to_vec(),
+        "seed16" => SEED16.to_vec(),
+        "seed8" => SEED8.to_vec(),
+        list => {
+            let mut v = Vec::new();
+            for n in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+                let def = landmark(n).ok_or_else(|| Error::UnknownName {
+                    context: "--landmarks".to_string(),
+                    kind: if list.contains(',') {
+                        "landmark"
+                    } else {
+                        "landmark set or landmark"
+                    },
+                    name: n.to_string(),
+                    hint: closest_name(
+                        n,
+                        SET_NAMES
+                            .iter()
+                            .copied()
+                            .chain(LANDMARKS.iter().map(|d| d.name)),
+                    ),
+                })?;
+                v.push(def.name);
+            }
+            if v.is_empty() {
+                return Err(Error::UnknownName {
+                    context: "--landmarks".to_string(),
+                    kind: "landmark set",
+                    name: spec.to_string(),
+                    hint: format!("; use one of {} or a list", SET_NAMES.join(", ")),
+                });
+            }
+            v
+        }
+    };
+    let mut idx: Vec<usize> = names.iter().filter_map(|n| landmark_index(n)).collect();
+    idx.sort_unstable();
+    idx.dedup();
+    Ok(idx.into_iter().map(|i| LANDMARKS[i].name).collect())
+}
+
+/// Paper 000's eight symmetric segmentation labels (left and right share a label).
+pub const PARTS8: [&str; 8] = [
+    "head",
+    "torso",
+    "upper_arm",
+    "forearm",
+    "hand",
+    "thigh",
+    "shank",
+    "foot",
+];
+
+/// The 14 segments after left/right splitting.
+pub const PARTS14: [&str; 14] = [
+    "head",
+    "torso",
+    "upper_arm_l",
+    "upper_arm_r",
+    "forearm_l",
+    "forearm_r",
+    "hand_l",
+    "hand_r",
+    "thigh_l",
+    "thigh_r",
+    "shank_l",
+    "shank_r",
+    "foot_l",
+    "foot_r",
+];
+
+/// The 17 finer parts (the synthetic-body spec's skinning-weight groups).
+pub const PARTS17: [&str; 17] = [
+    "head",
+    "neck",
+    "chest",
+    "abdomen",
+    "pelvis",
+    "upper_arm_l",
+    "upper_arm_r",
+    "forearm_l",
+    "forearm_r",
+    "hand_l",
+    "hand_r",
+    "thigh_l",
+    "thigh_r",
+    "shank_l",
+    "shank_r",
+    "foot_l",
+    "foot_r",
+];
+
+/// The `parts8` label of a `parts14` label (index into [`PARTS8`]).
+pub fn parts14_to_parts8(i14: usize) -> usize {
+    match i14 {
+        0 => 0,
+        1 => 1,
+        i => 2 + (i - 2) / 2,
+    }
+}
+
+/// The `parts14` label of a `parts17` label (index into [`PARTS14`]): neck joins the head,
+/// chest, abdomen and pelvis form the torso.
+pub fn parts17_to_parts14(i17: usize) -> usize {
+    match i17 {
+        0 | 1 => 0,
+        2..=4 => 1,
+        i => i - 3,
+    }
+}
+
+/// The mirror label of a `parts14` label (`hand_l` ↔ `hand_r`).
+pub fn parts14_mirror(i14: usize) -> usize {
+    match i14 {
+        0 | 1 => i14,
+        i if i % 2 == 0 => i + 1,
+        i => i - 1,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn catalog_counts_and_mirrors() {
+        assert_eq!(LANDMARKS.len(), 44);
+        let mid = LANDMARKS.iter().filter(|d| d.side == Side::Mid).count();
+        assert_eq!(mid, 8);
+        for d in &LANDMARKS {
+            match d.side {
+                Side::Mid => assert!(d.mirror().is_none()),
+                _ => {
+                    let m = landmark(d.mirror().unwrap()).unwrap();
+                    assert_eq!(m.mirror(), Some(d.name));
+                    assert_ne!(m.side, d.side);
+                }
+            }
+        }
+        let mut names: Vec<_> = LANDMARKS.iter().map(|d| d.name).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), 44);
+    }
+
+    #[test]
+    fn sets_resolve() {
+        assert_eq!(landmark_set("all").unwrap().len(), 44);
+        assert_eq!(landmark_set("seed17").unwrap().len(), 17);
+        assert_eq!(landmark_set("seed16").unwrap().len(), 16);
+        assert_eq!(landmark_set("seed8").unwrap().len(), 8);
+        assert_eq!(
+            landmark_set("knee_r, head_top,knee_r").unwrap(),
+            vec!["head_top", "knee_r"]
+        );
+        let e = landmark_set("seed71").unwrap_err().to_string();
+        assert!(e.contains("did you mean 'seed17'"), "{e}");
+        let e = landmark_set("knee_l,kne_r").unwrap_err().to_string();
+        assert!(e.contains("'kne_r'") && e.contains("knee_r"), "{e}");
+    }
+
+    #[test]
+    fn part_maps() {
+        assert_eq!(PARTS8[parts14_to_parts8(7)], "hand");
+        assert_eq!(PARTS14[parts17_to_parts14(1)], "head");
+        assert_eq!(PARTS14[parts17_to_parts14(3)], "torso");
+        for (i, name) in PARTS17.iter().enumerate().skip(5) {
+            assert_eq!(*name, PARTS14[parts17_to_parts14(i)]);
+        }
+        for (i, name) in PARTS14.iter().enumerate() {
+            let m = parts14_mirror(i);
+            assert_eq!(parts14_mirror(m), i);
+            assert_eq!(parts14_to_parts8(m), parts14_to_parts8(i));
+            if i >= 2 {
+                assert_eq!(mirror_name(name), Some(PARTS14[m]));
+            }
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! Evaluation harness: metrics, reports and plots for every method on every dataset.

@@ -1,0 +1,1 @@
+//! Software-rasterised pictures of meshes, landmarks and parts.

@@ -1,0 +1,1 @@
+//! Spectral and geodesic core: operators, eigensolver, descriptors, geodesics, geometry.

@@ -1,0 +1,1 @@
+//! Synthetic human bodies with exact ground truth.
