@@ -18,6 +18,7 @@
 mod error;
 pub mod io;
 mod mesh;
+pub mod shapes;
 mod units;
 
 pub use error::{Error, Result};
