@@ -1,1 +1,31 @@
-//! Spectral and geodesic core: operators, eigensolver, descriptors, geodesics, geometry.
+//! Spectral and geodesic core of bodymark: Laplace–Beltrami operators, a sparse generalized
+//! eigensolver, spectral descriptors, geodesic distances, curvature, shape diameter and
+//! canonical forms.
+//!
+//! Conventions used everywhere in this crate:
+//! * Lengths are in the mesh's own units; scalars are `f64`.
+//! * Laplacians are **positive semi-definite** stiffness matrices `L` (weak `-Δ`), paired with a
+//!   diagonal lumped mass `M`; eigenpairs solve `Lφ = λMφ` with `λ ≥ 0` ascending and
+//!   `φᵀMφ = 1`.
+//! * Per-vertex descriptors are `faer::Mat<f64>` of shape `#V × dims`: row `i` is vertex `i`.
+//! * Sparse factorisations and solves run sequentially (`faer::Par::Seq`); callers parallelise
+//!   over independent problems.
+//!
+//! ```
+//! use bodymark_spectral::{laplacian, mass};
+//! let mesh = bodymark_mesh::shapes::icosphere(1.0, 2);
+//! let l = laplacian::cotan_laplacian(&mesh);
+//! let m = mass::lumped_mass(&mesh);
+//! assert_eq!(l.nrows(), m.len());
+//! ```
+
+// `!(x > 0.0)` is used on purpose throughout: unlike `x <= 0.0` it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod cholesky;
+mod error;
+pub mod laplacian;
+pub mod mass;
+pub mod sparse;
+
+pub use error::{Error, Result};

@@ -1,0 +1,230 @@
+//! Small sparse-matrix helpers shared by the operators and solvers: building the symmetric
+//! vertex-adjacency pattern of a mesh, locating entries, and products with dense blocks.
+//!
+//! Matrices are faer [`SparseColMat<usize, f64>`] in compressed-column form with sorted row
+//! indices. Symmetric matrices store **both** triangles.
+
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::{MatMut, MatRef};
+
+/// The sparse matrix type of this crate: compressed columns, `usize` indices, `f64` values.
+pub type SparseMatrix = SparseColMat<usize, f64>;
+
+/// Symmetric sparsity pattern of the vertex adjacency of `faces` on `n` vertices, diagonal
+/// included: column `j` lists `j` and every vertex sharing a face edge with `j`, sorted.
+/// Returns `(col_ptr, row_idx)`.
+pub(crate) fn adjacency_pattern(n: usize, faces: &[[u32; 3]]) -> (Vec<usize>, Vec<usize>) {
+    adjacency_pattern_from_edges(
+        n,
+        faces.iter().flat_map(|&[a, b, c]| [(a, b), (b, c), (c, a)]),
+    )
+}
+
+/// Like [`adjacency_pattern`] for an explicit list of undirected edges (duplicates and
+/// self-loops allowed; both are folded away).
+pub(crate) fn adjacency_pattern_from_edges(
+    n: usize,
+    edges: impl Iterator<Item = (u32, u32)> + Clone,
+) -> (Vec<usize>, Vec<usize>) {
+    let mut count = vec![1usize; n]; // diagonal
+    for (a, b) in edges.clone() {
+        if a != b {
+            count[a as usize] += 1;
+            count[b as usize] += 1;
+        }
+    }
+    let mut start = vec![0usize; n + 1];
+    for j in 0..n {
+        start[j + 1] = start[j] + count[j];
+    }
+    let mut fill = start.clone();
+    let mut rows = vec![0usize; start[n]];
+    for j in 0..n {
+        rows[fill[j]] = j;
+        fill[j] += 1;
+    }
+    for (a, b) in edges {
+        if a != b {
+            let (a, b) = (a as usize, b as usize);
+            rows[fill[a]] = b;
+            fill[a] += 1;
+            rows[fill[b]] = a;
+            fill[b] += 1;
+        }
+    }
+    // Sort and deduplicate each column, compacting in place.
+    let mut col_ptr = vec![0usize; n + 1];
+    let mut out = 0usize;
+    for j in 0..n {
+        let seg = &mut rows[start[j]..start[j + 1]];
+        seg.sort_unstable();
+        let mut last = usize::MAX;
+        for k in start[j]..start[j + 1] {
+            let r = rows[k];
+            if r != last {
+                rows[out] = r;
+                out += 1;
+                last = r;
+            }
+        }
+        col_ptr[j + 1] = out;
+    }
+    rows.truncate(out);
+    (col_ptr, rows)
+}
+
+/// Position of entry `(i, j)` in a pattern with sorted columns, or `None`.
+#[inline]
+pub(crate) fn find(col_ptr: &[usize], row_idx: &[usize], i: usize, j: usize) -> Option<usize> {
+    let seg = &row_idx[col_ptr[j]..col_ptr[j + 1]];
+    if seg.len() <= 16 {
+        seg.iter().position(|&r| r == i).map(|p| p + col_ptr[j])
+    } else {
+        seg.binary_search(&i).ok().map(|p| p + col_ptr[j])
+    }
+}
+
+/// Assemble a matrix from a pattern and values.
+pub(crate) fn from_parts(
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    val: Vec<f64>,
+) -> SparseMatrix {
+    // SAFETY-free path: `new_checked` validates the pattern (sorted, in range).
+    let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+    SparseColMat::new(symbolic, val)
+}
+
+/// `y = A·x` for a sparse matrix stored with both triangles (or any square matrix: this is a
+/// plain CSC product `y_i = Σ_j A_ij x_j`).
+pub fn matvec(a: &SparseMatrix, x: &[f64], y: &mut [f64]) {
+    let n = a.ncols();
+    assert_eq!(x.len(), n, "matvec: x has the wrong length");
+    assert_eq!(y.len(), a.nrows(), "matvec: y has the wrong length");
+    y.iter_mut().for_each(|v| *v = 0.0);
+    let (sym, val) = a.parts();
+    let cp = sym.col_ptr();
+    let ri = sym.row_idx();
+    for j in 0..n {
+        let xj = x[j];
+        if xj == 0.0 {
+            continue;
+        }
+        for p in cp[j]..cp[j + 1] {
+            y[ri[p]] += val[p] * xj;
+        }
+    }
+}
+
+/// `Y = A·X` for a dense block `X` (`n × b`), written into `Y` (`n × b`).
+pub fn matmul_dense(a: &SparseMatrix, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {
+    let n = a.ncols();
+    assert_eq!(x.nrows(), n);
+    assert_eq!(y.nrows(), a.nrows());
+    assert_eq!(x.ncols(), y.ncols());
+    let (sym, val) = a.parts();
+    let cp = sym.col_ptr();
+    let ri = sym.row_idx();
+    for c in 0..x.ncols() {
+        let xc = x.col(c);
+        let mut yc = y.as_mut().col_mut(c);
+        for r in 0..yc.nrows() {
+            yc[r] = 0.0;
+        }
+        for j in 0..n {
+            let xj = xc[j];
+            if xj == 0.0 {
+                continue;
+            }
+            for p in cp[j]..cp[j + 1] {
+                yc[ri[p]] += val[p] * xj;
+            }
+        }
+    }
+}
+
+/// Positions of the diagonal entries in the value array.
+///
+/// # Panics
+/// If a diagonal entry is missing from the pattern.
+pub(crate) fn diagonal_positions(a: &SparseMatrix) -> Vec<usize> {
+    let sym = a.symbolic();
+    let cp = sym.col_ptr();
+    let ri = sym.row_idx();
+    (0..a.ncols())
+        .map(|j| find(cp, ri, j, j).expect("pattern holds the diagonal"))
+        .collect()
+}
+
+/// The diagonal of `A`.
+pub fn diagonal(a: &SparseMatrix) -> Vec<f64> {
+    let pos = diagonal_positions(a);
+    let val = a.parts().1;
+    pos.into_iter().map(|p| val[p]).collect()
+}
+
+/// `Aᵀ == A` up to `tol·max|A|`; used by tests and debug checks.
+pub fn is_symmetric(a: &SparseMatrix, tol: f64) -> bool {
+    let (sym, val) = a.parts();
+    let cp = sym.col_ptr();
+    let ri = sym.row_idx();
+    let scale = val
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
+    for j in 0..a.ncols() {
+        for p in cp[j]..cp[j + 1] {
+            let i = ri[p];
+            match find(cp, ri, j, i) {
+                Some(q) if (val[q] - val[p]).abs() <= tol * scale => {}
+                _ => return false,
+            }
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pattern_is_sorted_symmetric_and_has_diagonal() {
+        let faces = [[0u32, 1, 2], [0, 2, 3], [3, 2, 0]];
+        let (cp, ri) = adjacency_pattern(5, &faces);
+        assert_eq!(cp.len(), 6);
+        // vertex 0: neighbours 1,2,3 plus itself.
+        assert_eq!(&ri[cp[0]..cp[1]], &[0, 1, 2, 3]);
+        // isolated vertex 4 keeps its diagonal.
+        assert_eq!(&ri[cp[4]..cp[5]], &[4]);
+        for j in 0..5 {
+            for &i in &ri[cp[j]..cp[j + 1]] {
+                assert!(find(&cp, &ri, j, i).is_some());
+            }
+        }
+        assert_eq!(find(&cp, &ri, 1, 3), None);
+    }
+
+    #[test]
+    fn matvec_matches_dense() {
+        let faces = [[0u32, 1, 2], [1, 3, 2]];
+        let (cp, ri) = adjacency_pattern(4, &faces);
+        let val: Vec<f64> = (0..ri.len()).map(|k| k as f64 + 1.0).collect();
+        let a = from_parts(4, cp, ri, val);
+        let dense = a.to_dense();
+        let x = [1.0, -2.0, 0.5, 3.0];
+        let mut y = [0.0; 4];
+        matvec(&a, &x, &mut y);
+        for i in 0..4 {
+            let e: f64 = (0..4).map(|j| dense[(i, j)] * x[j]).sum();
+            assert!((e - y[i]).abs() < 1e-12);
+        }
+        let xm = faer::Mat::from_fn(4, 2, |i, c| x[i] * (c as f64 + 1.0));
+        let mut ym = faer::Mat::zeros(4, 2);
+        matmul_dense(&a, xm.as_ref(), ym.as_mut());
+        for i in 0..4 {
+            assert!((ym[(i, 1)] - 2.0 * y[i]).abs() < 1e-12);
+        }
+    }
+}
