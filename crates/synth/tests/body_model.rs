@@ -219,3 +219,47 @@ fn proof_bodies_have_the_prototypes_stature_and_volume() {
         );
     }
 }
+
+#[test]
+fn parts_are_symmetric_and_anatomical() {
+    use bodymark_data::catalog::{parts14_mirror, PARTS17};
+    use bodymark_synth::parts::{parts17_labels, to_parts14};
+    let Some(m) = common::model() else { return };
+    let p17 = parts17_labels(&m.rig, m.skin_weights());
+    assert!(p17.iter().all(|&l| l >= 0));
+    let p14 = to_parts14(&p17);
+    let mut counts = [0usize; 17];
+    for &l in &p17 {
+        counts[l as usize] += 1;
+    }
+    assert!(
+        counts.iter().all(|&c| c > 50),
+        "every part present: {counts:?}"
+    );
+    let mut asym = 0;
+    for (i, &v) in m.skin.hm08.iter().enumerate() {
+        let mi = m.skin.of_hm08[m.mirror[v as usize] as usize] as usize;
+        if p14[mi] as usize != parts14_mirror(p14[i] as usize) {
+            asym += 1;
+        }
+        // sides: a left part is at x > 0 (subject's left = +X)
+        let name = PARTS17[p17[i] as usize];
+        let x = m.template[v as usize].x;
+        if name.ends_with("_l") {
+            assert!(x > -0.01, "{name} vertex {v} at x = {x}");
+        }
+    }
+    assert!(
+        asym <= 10,
+        "{asym} vertices whose mirror has a different part"
+    );
+    // the head part holds the top of the head, the feet the lowest vertices
+    let top = (0..p17.len())
+        .max_by(|&a, &b| {
+            m.template[m.skin.hm08[a] as usize]
+                .z
+                .total_cmp(&m.template[m.skin.hm08[b] as usize].z)
+        })
+        .unwrap();
+    assert_eq!(PARTS17[p17[top] as usize], "head");
+}
