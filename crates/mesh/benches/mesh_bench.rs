@@ -6,7 +6,9 @@
 //! ```
 //! Prints the best of a few runs for each case; record the machine with the numbers.
 
-use bodymark_mesh::{io, shapes, Mesh};
+use bodymark_mesh::bvh::Bvh;
+use bodymark_mesh::simplify::{simplify, SimplifyOptions};
+use bodymark_mesh::{io, shapes, DVec3, Mesh};
 use std::time::Instant;
 
 fn best_of<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, T) {
@@ -53,12 +55,84 @@ fn bench_io() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+fn bench_simplify() {
+    let m = sphere(200_000);
+    for (name, opts) in [
+        ("default", SimplifyOptions::default()),
+        (
+            "seeded",
+            SimplifyOptions {
+                seed: Some(1),
+                ..Default::default()
+            },
+        ),
+    ] {
+        let (t, s) = best_of(3, || simplify(&m, 2000, &opts).unwrap());
+        println!(
+            "simplify/{name:<8} {} -> {} vertices: {t:.3} s",
+            m.vertex_count(),
+            s.mesh.vertex_count()
+        );
+    }
+}
+
+/// `n` deterministic points on a spiral over the unit sphere, scaled by `radius`.
+fn spiral(n: usize, radius: f64) -> Vec<DVec3> {
+    (0..n)
+        .map(|i| {
+            let t = i as f64 * 0.618_033_988_75 * std::f64::consts::TAU;
+            let z = 1.0 - 2.0 * ((i as f64 + 0.5) / n as f64);
+            let r = (1.0 - z * z).sqrt();
+            DVec3::new(r * t.cos(), r * t.sin(), z) * radius
+        })
+        .collect()
+}
+
+fn bench_bvh() {
+    let m = sphere(200_000);
+    let (tb, bvh) = best_of(3, || Bvh::new(&m));
+    println!("bvh/build {} faces: {tb:.3} s", m.face_count());
+    for (what, radius) in [
+        ("near the surface (r = 1.01)", 1.01),
+        ("far off it (r = 2)", 2.0),
+    ] {
+        let queries = spiral(100_000, radius);
+        let (t, _) = best_of(3, || {
+            queries
+                .iter()
+                .map(|&q| bvh.closest_point(q).distance)
+                .sum::<f64>()
+        });
+        println!(
+            "bvh/closest point, {what}: {:.2} us per query (1 thread)",
+            t / queries.len() as f64 * 1e6
+        );
+    }
+    let dirs = spiral(100_000, 1.0);
+    let (tr, hits) = best_of(3, || {
+        dirs.iter()
+            .filter(|&&d| bvh.ray_cast(DVec3::ZERO, d, 10.0).is_some())
+            .count()
+    });
+    assert_eq!(hits, dirs.len());
+    println!(
+        "bvh/ray cast from the centre: {:.2} us per ray (1 thread)",
+        tr / dirs.len() as f64 * 1e6
+    );
+}
+
 fn main() {
     let filter: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| !a.starts_with('-'))
         .collect();
     let want = |name: &str| filter.is_empty() || filter.iter().any(|f| name.contains(f.as_str()));
+    if want("simplify") {
+        bench_simplify();
+    }
+    if want("bvh") {
+        bench_bvh();
+    }
     if want("io") {
         bench_io();
     }

@@ -15,10 +15,14 @@
 //! assert!((mesh.area() - 0.5).abs() < 1e-12);
 //! ```
 
+pub mod bvh;
 mod error;
 pub mod io;
 mod mesh;
 pub mod shapes;
+pub mod simplify;
+pub mod subdivide;
+pub mod triangle;
 mod units;
 
 pub use error::{Error, Result};
