@@ -98,7 +98,6 @@ pub enum Error {
 }
 
 impl Error {
-    #[allow(dead_code)] // used by the solvers that land next
     pub(crate) fn invalid(name: &'static str, message: impl Into<String>) -> Self {
         Error::InvalidArgument {
             name,

@@ -21,11 +21,16 @@
 
 // `!(x > 0.0)` is used on purpose throughout: unlike `x <= 0.0` it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops mirror the formulas of the papers they implement.
+#![allow(clippy::needless_range_loop)]
 
 pub mod cholesky;
 mod error;
+pub mod geodesic;
+pub(crate) mod geometry;
 pub mod laplacian;
 pub mod mass;
 pub mod sparse;
+pub mod topology;
 
 pub use error::{Error, Result};

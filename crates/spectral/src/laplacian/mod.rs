@@ -11,5 +11,11 @@
 //!   Laplacian of Sharp & Crane (2020) for non-manifold meshes and point clouds.
 
 mod cotan_laplacian;
+mod local_triangulation;
+mod robust_laplacian;
 
 pub use cotan_laplacian::{cotan_laplacian, cotan_laplacian_with_weights};
+pub use robust_laplacian::{
+    intrinsic_delaunay, point_cloud_laplacian, robust_laplacian, IntrinsicTriangulation,
+    PointCloudOptions, RobustLaplacian, RobustOptions,
+};
