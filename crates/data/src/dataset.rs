@@ -53,6 +53,41 @@ impl Sample {
     }
 }
 
+impl Sample {
+    /// Read the ground-truth landmarks, which must exist.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming the expected file when the sample has none; sidecar errors.
+    pub fn load_truth(&self) -> Result<LandmarkFile> {
+        match &self.landmarks_path {
+            Some(p) => LandmarkFile::read(p),
+            None => Err(Error::Invalid {
+                path: format::landmarks_path(&self.mesh_path),
+                message: format!(
+                    "missing: sample '{}' has no ground-truth landmarks; add this file or remove {} from the dataset",
+                    self.stem,
+                    self.mesh_path.display()
+                ),
+            }),
+        }
+    }
+}
+
+/// One problem found by [`Dataset::check`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Problem {
+    /// The file at fault (or the one that is missing).
+    pub path: PathBuf,
+    /// What is wrong and what to do.
+    pub message: String,
+}
+
+impl std::fmt::Display for Problem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.path.display(), self.message)
+    }
+}
+
 /// A dataset directory (`docs/evaluation.md`).
 #[derive(Debug, Clone)]
 pub struct Dataset {
@@ -162,6 +197,114 @@ impl Dataset {
         })
     }
 
+    /// Check every sidecar of the dataset without stopping at the first problem: malformed
+    /// JSON, unknown landmark or part names (with the closest catalog name), duplicates,
+    /// non-finite positions, labels out of range, samples listed in `dataset.json` without a
+    /// mesh, sidecars without a mesh, and — with `require_landmarks` — samples without
+    /// ground truth. Meshes are not read.
+    pub fn check(&self, require_landmarks: bool) -> Vec<Problem> {
+        let mut out = Vec::new();
+        let have: BTreeSet<&str> = self.samples.iter().map(|s| s.stem.as_str()).collect();
+        let meta_path = self.root.join("dataset.json");
+        for m in &self.meta.samples {
+            if !have.contains(m.stem.as_str()) {
+                out.push(Problem {
+                    path: meta_path.clone(),
+                    message: format!(
+                        "sample '{}' is listed but there is no mesh {}.{{{}}}",
+                        m.stem,
+                        m.stem,
+                        MESH_EXTENSIONS.join(",")
+                    ),
+                });
+            }
+        }
+        for s in &self.samples {
+            match &s.landmarks_path {
+                None if require_landmarks => out.push(Problem {
+                    path: format::landmarks_path(&s.mesh_path),
+                    message: format!("missing: sample '{}' has no ground-truth landmarks", s.stem),
+                }),
+                None => {}
+                Some(p) => match format::read_json::<LandmarkFile>(p) {
+                    Err(e) => out.push(Problem {
+                        path: p.clone(),
+                        message: strip_path(&e.to_string(), p),
+                    }),
+                    Ok(f) => out.extend(f.problems().into_iter().map(|message| Problem {
+                        path: p.clone(),
+                        message,
+                    })),
+                },
+            }
+            if let Some(p) = &s.parts_path {
+                let r = format::read_json::<PartsFile>(p).and_then(|f| f.check(p, None));
+                if let Err(e) = r {
+                    out.push(Problem {
+                        path: p.clone(),
+                        message: strip_path(&e.to_string(), p),
+                    });
+                }
+            }
+        }
+        // Sidecars whose mesh is missing.
+        if let Ok(rd) = std::fs::read_dir(&self.root) {
+            let mut orphans: Vec<PathBuf> = rd
+                .flatten()
+                .map(|e| e.path())
+                .filter(|p| {
+                    let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                    let stem = name
+                        .strip_suffix(".landmarks.json")
+                        .or_else(|| name.strip_suffix(".parts.json"));
+                    stem.is_some_and(|st| !have.contains(st))
+                })
+                .collect();
+            orphans.sort();
+            out.extend(orphans.into_iter().map(|path| Problem {
+                path,
+                message:
+                    "sidecar without a mesh of the same stem; add the mesh or remove it".into(),
+            }));
+        }
+        out
+    }
+
+    /// [`Dataset::check`], as an error listing every problem when there is any.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] on the dataset directory, with one line per problem.
+    pub fn validate(&self, require_landmarks: bool) -> Result<()> {
+        let problems = self.check(require_landmarks);
+        if problems.is_empty() {
+            return Ok(());
+        }
+        let mut message = format!(
+            "{} problem{} in this dataset:",
+            problems.len(),
+            if problems.len() == 1 { "" } else { "s" }
+        );
+        for p in &problems {
+            message.push_str(&format!("\n  - {p}"));
+        }
+        Err(Error::Invalid {
+            path: self.root.clone(),
+            message,
+        })
+    }
+
+    /// The dataset's name: `dataset.json`'s, else the directory name.
+    pub fn name(&self) -> String {
+        self.meta.name.clone().unwrap_or_else(|| {
+            self.root
+                .canonicalize()
+                .unwrap_or_else(|_| self.root.clone())
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| self.root.display().to_string())
+        })
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.samples.len()
@@ -235,6 +378,12 @@ impl Dataset {
     }
 }
 
+/// An error message without its leading `PATH: ` (the problem list names the file itself).
+fn strip_path(message: &str, path: &Path) -> String {
+    let prefix = format!("{}: ", path.display());
+    message.strip_prefix(&prefix).unwrap_or(message).to_string()
+}
+
 /// Deterministic Fisher–Yates shuffle driven by SplitMix64.
 fn shuffle<T>(v: &mut [T], seed: u64) {
     let mut state = seed ^ 0x9E37_79B9_7F4A_7C15;
@@ -301,6 +450,59 @@ mod tests {
         let (tr, te) = ds.subject_split(0.3, 1);
         assert_eq!(te.len(), 9);
         assert_eq!(tr.len() + te.len(), 30);
+    }
+
+    #[test]
+    fn check_lists_every_problem() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        make(d, &[("a", "s1"), ("b", "s1"), ("c", "s2")]);
+        // a: fine; b: unknown name and bad JSON in parts; c: no landmarks; orphan sidecar.
+        std::fs::write(
+            d.join("a.landmarks.json"),
+            r#"{"mesh":"a.ply","units":"m","landmarks":[{"name":"knee_l","position":[0,0,0]}]}"#,
+        )
+        .unwrap();
+        std::fs::write(
+            d.join("b.landmarks.json"),
+            r#"{"mesh":"b.ply","landmarks":[{"name":"nee_l","position":[0,0,0]},{"name":"hed_top","position":[0,0,0]}]}"#,
+        )
+        .unwrap();
+        std::fs::write(d.join("b.parts.json"), "{oops").unwrap();
+        std::fs::write(d.join("zz.landmarks.json"), "{}").unwrap();
+        let mut meta = DatasetMeta::read(&d.join("dataset.json")).unwrap();
+        meta.samples.push(SampleMeta {
+            stem: "gone".into(),
+            ..Default::default()
+        });
+        meta.write(&d.join("dataset.json"), true).unwrap();
+        let ds = Dataset::open(d).unwrap();
+        let p = ds.check(true);
+        let text: Vec<String> = p.iter().map(|x| x.to_string()).collect();
+        assert_eq!(p.len(), 6, "{text:#?}");
+        assert!(text.iter().any(|t| t.contains("'gone' is listed")));
+        assert!(text
+            .iter()
+            .any(|t| t.contains("b.landmarks.json") && t.contains("did you mean 'knee_l'")));
+        assert!(text
+            .iter()
+            .any(|t| t.contains("b.landmarks.json") && t.contains("did you mean 'head_top'")));
+        assert!(text
+            .iter()
+            .any(|t| t.contains("b.parts.json") && t.contains("malformed JSON")));
+        assert!(text
+            .iter()
+            .any(|t| t.contains("c.landmarks.json") && t.contains("missing")));
+        assert!(text.iter().any(|t| t.contains("zz.landmarks.json")));
+        assert_eq!(ds.check(false).len(), 5);
+        let e = ds.validate(true).unwrap_err().to_string();
+        assert!(e.contains("6 problems"), "{e}");
+        let e = ds.samples[2].load_truth().unwrap_err().to_string();
+        assert!(
+            e.contains("c.landmarks.json") && e.contains("missing"),
+            "{e}"
+        );
+        assert!(ds.samples[0].load_truth().is_ok());
     }
 
     #[test]

@@ -89,6 +89,37 @@ impl LandmarkFile {
         Ok(())
     }
 
+    /// Every problem of this file, one message each (unlike [`LandmarkFile::check`], which
+    /// stops at the first): unknown names with a suggestion, duplicates, non-finite
+    /// positions, confidences outside `[0, 1]`.
+    pub fn problems(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut seen = std::collections::HashSet::new();
+        for (i, l) in self.landmarks.iter().enumerate() {
+            if let Err(e) = catalog::check_landmark(&l.name, &format!("landmark {i}")) {
+                out.push(e.to_string());
+            }
+            if !seen.insert(l.name.as_str()) {
+                out.push(format!("landmark '{}' appears more than once", l.name));
+            }
+            if l.position.iter().any(|x| !x.is_finite()) {
+                out.push(format!(
+                    "landmark '{}' has a non-finite position {:?}",
+                    l.name, l.position
+                ));
+            }
+            if let Some(c) = l.confidence {
+                if !(0.0..=1.0).contains(&c) {
+                    out.push(format!(
+                        "landmark '{}' has confidence {c}, outside [0, 1]",
+                        l.name
+                    ));
+                }
+            }
+        }
+        out
+    }
+
     /// Read and check a `.landmarks.json` file.
     ///
     /// # Errors
@@ -344,6 +375,24 @@ mod tests {
         std::fs::write(&p, "{not json").unwrap();
         let e = LandmarkFile::read(&p).unwrap_err().to_string();
         assert!(e.contains("malformed JSON"), "{e}");
+    }
+
+    #[test]
+    fn problems_lists_every_issue() {
+        let f: LandmarkFile = serde_json::from_str(
+            r#"{"mesh":"a.ply","landmarks":[
+                {"name":"kneee_l","position":[0,0,0]},
+                {"name":"head_top","position":[0,0,0],"confidence":1.5},
+                {"name":"head_top","position":[0,0,0]},
+                {"name":"toe_x","position":[0,0,0]}]}"#,
+        )
+        .unwrap();
+        let p = f.problems();
+        assert_eq!(p.len(), 4, "{p:?}");
+        assert!(p[0].contains("kneee_l") && p[0].contains("did you mean 'knee_l'"));
+        assert!(p.iter().any(|m| m.contains("confidence 1.5")));
+        assert!(p.iter().any(|m| m.contains("more than once")));
+        assert!(p.iter().any(|m| m.contains("'toe_x'")));
     }
 
     #[test]

@@ -4,4 +4,11 @@ mod error;
 pub mod geodesic;
 
 pub use error::{Error, Result};
+pub mod machine;
+pub mod metrics;
+pub mod plot;
+pub mod project;
+pub mod report;
+pub mod stats;
+pub mod summary;
 pub mod surface_walk;

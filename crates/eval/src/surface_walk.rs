@@ -214,7 +214,7 @@ mod tests {
         };
         let p0 = g.point_at(&start);
         for k in 0..12 {
-            let a = k as f64 * 0.5236 + 0.1;
+            let a = k as f64 * 0.52 + 0.1;
             let dir = DVec3::new(a.cos(), a.sin(), 0.0);
             let end = w.walk(&start, dir, 0.3).unwrap();
             assert!(!end.hit_boundary);
