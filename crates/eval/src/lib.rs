@@ -4,6 +4,8 @@ mod error;
 pub mod geodesic;
 
 pub use error::{Error, Result};
+pub mod cv;
+pub mod evaluate;
 pub mod machine;
 pub mod metrics;
 pub mod plot;

@@ -16,7 +16,7 @@
 //! measured along the surface; it is scored as *unreachable* with a geodesic error of one
 //! diameter (normalised error 1), and counted separately.
 
-use crate::geodesic::{GeodesicOracle, SteinerGeodesicSolver, SteinerOptions};
+use crate::geodesic::{GeodesicMethod, GeodesicOracle};
 use crate::project::SurfaceProjector;
 use crate::{Error, Result};
 use bodymark_data::catalog;
@@ -83,8 +83,8 @@ impl SampleScore {
 /// Options for scoring.
 #[derive(Debug, Clone, Default)]
 pub struct ScoreOptions {
-    /// Geodesic solver settings.
-    pub geodesic: SteinerOptions,
+    /// Geodesic solver.
+    pub geodesic: GeodesicMethod,
     /// Units to assume for the ground truth when its file says `unknown` (or to override it).
     pub units: Option<Units>,
 }
@@ -95,8 +95,8 @@ pub struct TruthMesh<'m> {
     mesh: &'m Mesh,
     stem: String,
     units: Units,
-    solver: SteinerGeodesicSolver<'m>,
-    projector: SurfaceProjector<'m>,
+    solver: Box<dyn GeodesicOracle + 'm>,
+    projector: SurfaceProjector,
     /// Ground-truth landmarks (name → projected surface point and original position).
     points: HashMap<&'static str, (bodymark_mesh::SurfacePoint, DVec3)>,
     diameter: f64,
@@ -123,7 +123,7 @@ impl<'m> TruthMesh<'m> {
         if mesh.is_empty() {
             return Err(ctx("the ground-truth mesh has no faces".into()));
         }
-        let solver = SteinerGeodesicSolver::new(mesh, options.geodesic)?;
+        let solver = options.geodesic.build(mesh)?;
         let projector = SurfaceProjector::new(mesh);
         let diameter = solver.diameter()?;
         if !(diameter > 0.0 && diameter.is_finite()) {

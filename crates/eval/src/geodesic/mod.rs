@@ -1,13 +1,17 @@
 //! Geodesic distances between surface points, as the metrics need them.
 //!
-//! [`GeodesicOracle`] is the small interface the metrics use; [`SteinerGeodesicSolver`] is
-//! the implementation in this crate (a Steiner-point graph, then exact straightening of each
-//! path through its corridor of faces). Use [`geodesic_distance`] for a one-off distance.
+//! [`GeodesicOracle`] is the small interface the metrics use. [`SteinerGeodesicSolver`] (the
+//! default) is this crate's solver: a Steiner-point graph, then exact straightening of each
+//! path through its corridor of faces; it matches exact polyhedral geodesics (MMP) to rounding
+//! on most paths. [`HeatOracle`] puts the spectral crate's heat method behind the same
+//! interface. Use [`geodesic_distance`] for a one-off distance; [`GeodesicMethod`] picks one.
 
 mod funnel;
+mod heat_oracle;
 mod steiner_geodesic;
 mod topology;
 
+pub use heat_oracle::HeatOracle;
 pub use steiner_geodesic::{SteinerGeodesicSolver, SteinerOptions};
 pub use topology::Topology;
 
@@ -49,6 +53,47 @@ pub trait GeodesicOracle: Send + Sync {
 
     /// One line that names the method and its settings, for reports.
     fn description(&self) -> String;
+}
+
+/// Which geodesic solver the metrics use.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GeodesicMethod {
+    /// [`SteinerGeodesicSolver`]: near-exact polyhedral geodesics (default).
+    Exact(SteinerOptions),
+    /// [`HeatOracle`]: the heat method.
+    Heat(bodymark_spectral::geodesic::HeatOptions),
+}
+
+impl Default for GeodesicMethod {
+    fn default() -> Self {
+        GeodesicMethod::Exact(SteinerOptions::default())
+    }
+}
+
+impl GeodesicMethod {
+    /// Build the solver for `mesh`.
+    ///
+    /// # Errors
+    /// When the mesh cannot be used (no faces, …).
+    pub fn build<'m>(&self, mesh: &'m Mesh) -> Result<Box<dyn GeodesicOracle + 'm>> {
+        Ok(match self {
+            GeodesicMethod::Exact(o) => Box::new(SteinerGeodesicSolver::new(mesh, *o)?),
+            GeodesicMethod::Heat(o) => Box::new(HeatOracle::new(mesh, *o)?),
+        })
+    }
+}
+
+impl std::str::FromStr for GeodesicMethod {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s.trim() {
+            "exact" => Ok(GeodesicMethod::default()),
+            "heat" => Ok(GeodesicMethod::Heat(Default::default())),
+            other => Err(format!(
+                "unknown geodesic method '{other}': use 'exact' (default) or 'heat'"
+            )),
+        }
+    }
 }
 
 /// The geodesic distance between two surface points of `mesh` (builds a
