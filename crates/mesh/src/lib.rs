@@ -19,9 +19,11 @@ pub mod bvh;
 mod error;
 pub mod io;
 mod mesh;
+pub mod repair;
 pub mod shapes;
 pub mod simplify;
 pub mod subdivide;
+pub mod topology;
 pub mod triangle;
 mod units;
 

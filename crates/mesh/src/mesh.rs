@@ -231,6 +231,14 @@ impl Mesh {
             / 6.0
     }
 
+    /// Enclosed volume when the mesh is closed (every edge has two faces) and consistently
+    /// oriented; `None` otherwise. Negative when the faces point inwards. Builds a
+    /// [`crate::topology::Topology`]; reuse [`Mesh::signed_volume`] when that is known.
+    pub fn closed_volume(&self) -> Option<f64> {
+        let t = crate::topology::Topology::new(self);
+        (t.is_closed() && t.is_consistently_oriented()).then(|| self.signed_volume())
+    }
+
     /// Bounding box of the vertices, or `None` for a mesh without vertices.
     pub fn bounding_box(&self) -> Option<Aabb> {
         Aabb::from_points(&self.positions)
@@ -372,6 +380,9 @@ mod tests {
         assert!((m.area() - expected_area).abs() < 1e-12);
         // The normal of the face on z = 0 points down (outwards).
         assert!((m.face_normal(0) - DVec3::NEG_Z).length() < 1e-12);
+        assert!((m.closed_volume().unwrap() - 1.0 / 6.0).abs() < 1e-15);
+        let (open, _) = m.submesh(|f| f > 0);
+        assert_eq!(open.closed_volume(), None);
         let mut flipped = m.clone();
         flipped.flip_faces();
         assert!((flipped.signed_volume() + 1.0 / 6.0).abs() < 1e-15);

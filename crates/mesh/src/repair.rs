@@ -1,0 +1,630 @@
+//! Validation and repair of scanned or exported meshes, with a report of what each step
+//! changed.
+//!
+//! Steps, in order (each can be switched off in [`RepairOptions`]):
+//! 1. **validate** – non-finite coordinates and out-of-range indices are errors;
+//! 2. **merge** coincident vertices (within `merge_tolerance × bounding-box diagonal`);
+//! 3. **degenerate faces** dropped: repeated corners (often created by step 2) and zero area
+//!    (twice the area below `1e-12 ×` the squared longest edge, i.e. collinear corners);
+//! 4. **duplicate faces** dropped (same three vertices in any order or orientation);
+//! 5. **non-manifold** edges and vertices made manifold by splitting vertices: around each
+//!    vertex, faces are grouped into fans linked across edges with exactly two faces, and
+//!    every fan but the first gets its own copy of the vertex;
+//! 6. **orientation** made consistent by breadth-first propagation across manifold edges, then
+//!    each patch turned outwards when its enclosed volume is negative (closed patches, or
+//!    open ones whose volume is at least 1 % of a sphere of the same area, such as a scan with
+//!    holes);
+//! 7. **small components** (by area, relative to the whole surface) removed; the largest is
+//!    always kept;
+//! 8. **unreferenced vertices** removed.
+//!
+//! The report also counts the boundary loops (holes) left, with their lengths. Holes are not
+//! filled. [`RepairReport::vertex_map`] maps every output vertex to an input vertex.
+//!
+//! Split copies of a non-manifold vertex sit at the same position, so repairing a repaired
+//! mesh merges them again in step 2 and splits them again in step 5: the mesh comes out the
+//! same, though the report lists both steps.
+//!
+//! ```
+//! use bodymark_mesh::{repair::{repair, RepairOptions}, shapes};
+//! let mut m = shapes::icosphere(1.0, 2);
+//! m.faces[0].swap(1, 2); // one flipped face
+//! let (fixed, report) = repair(m, &RepairOptions::default()).unwrap();
+//! assert_eq!(report.faces_flipped, 1);
+//! assert!(fixed.closed_volume().unwrap() > 0.0);
+//! ```
+
+use crate::topology::Topology;
+use crate::{DVec3, Error, Mesh, Result};
+use serde::{Deserialize, Serialize};
+use std::collections::{HashMap, HashSet, VecDeque};
+
+/// Which repairs to run, and their thresholds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RepairOptions {
+    /// Merge vertices closer than this fraction of the bounding-box diagonal
+    /// (default `1e-6`; `0` merges only identical positions; negative disables merging).
+    pub merge_tolerance: f64,
+    /// Drop faces with repeated corners or zero area (default `true`).
+    pub remove_degenerate: bool,
+    /// Drop duplicate faces (default `true`).
+    pub remove_duplicate_faces: bool,
+    /// Split non-manifold edges and vertices (default `true`).
+    pub split_non_manifold: bool,
+    /// Make face orientation consistent (default `true`).
+    pub orient: bool,
+    /// After orienting, turn patches with a negative enclosed volume outwards (default `true`).
+    pub orient_outward: bool,
+    /// Remove components whose area is below this fraction of the total area (default
+    /// `0.01`; `0` keeps all). The largest component is always kept.
+    pub min_component_area: f64,
+    /// Keep only the largest component (default `false`).
+    pub keep_largest_only: bool,
+    /// Remove vertices no face uses (default `true`).
+    pub remove_unreferenced: bool,
+}
+
+impl Default for RepairOptions {
+    fn default() -> Self {
+        RepairOptions {
+            merge_tolerance: 1e-6,
+            remove_degenerate: true,
+            remove_duplicate_faces: true,
+            split_non_manifold: true,
+            orient: true,
+            orient_outward: true,
+            min_component_area: 0.01,
+            keep_largest_only: false,
+            remove_unreferenced: true,
+        }
+    }
+}
+
+/// What [`repair`] found and changed, step by step.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RepairReport {
+    /// Vertices of the input.
+    pub input_vertices: usize,
+    /// Faces of the input.
+    pub input_faces: usize,
+    /// Absolute merge distance used (mesh units).
+    pub merge_distance: f64,
+    /// Step 2: vertices merged into another (coincident) vertex.
+    pub vertices_merged: usize,
+    /// Step 3: faces dropped because two corners were the same vertex.
+    pub degenerate_faces_removed: usize,
+    /// Step 3: faces dropped because their corners were collinear.
+    pub zero_area_faces_removed: usize,
+    /// Step 4: duplicate faces dropped.
+    pub duplicate_faces_removed: usize,
+    /// Step 5: non-manifold edges found (more than two faces).
+    pub non_manifold_edges: usize,
+    /// Step 5: non-manifold (pinch) vertices found.
+    pub non_manifold_vertices: usize,
+    /// Step 5: vertex copies added by splitting.
+    pub vertices_split: usize,
+    /// Step 6: faces whose orientation was reversed (net, relative to the input).
+    pub faces_flipped: usize,
+    /// Step 6: patches turned outwards as a whole.
+    pub patches_turned_outward: usize,
+    /// Step 6: edges left inconsistent because a patch is not orientable (Möbius-like).
+    pub orientation_conflicts: usize,
+    /// Step 7: components before removal.
+    pub components_found: usize,
+    /// Step 7: components removed.
+    pub components_removed: usize,
+    /// Step 7: areas of the removed components (mesh units²), largest first.
+    pub removed_component_areas: Vec<f64>,
+    /// Step 7: faces removed with them.
+    pub faces_removed_with_components: usize,
+    /// Step 8: unreferenced vertices removed.
+    pub unreferenced_vertices_removed: usize,
+    /// Vertices of the output.
+    pub output_vertices: usize,
+    /// Faces of the output.
+    pub output_faces: usize,
+    /// Components of the output.
+    pub output_components: usize,
+    /// Boundary loops (holes) of the output.
+    pub boundary_loops: usize,
+    /// Their lengths, longest first (mesh units).
+    pub boundary_loop_lengths: Vec<f64>,
+    /// Whether the output is closed (every edge has two faces).
+    pub closed: bool,
+    /// For each output vertex, an input vertex at the same position (merged vertices map to
+    /// the one that was kept, split copies to the vertex they were split from). `#V_out`.
+    #[serde(skip)]
+    pub vertex_map: Vec<u32>,
+    /// For each output face, the input face it came from. `#F_out`.
+    #[serde(skip)]
+    pub face_map: Vec<u32>,
+}
+
+impl RepairReport {
+    /// Whether any step changed the mesh.
+    pub fn changed(&self) -> bool {
+        self.vertices_merged
+            + self.degenerate_faces_removed
+            + self.zero_area_faces_removed
+            + self.duplicate_faces_removed
+            + self.vertices_split
+            + self.faces_flipped
+            + self.faces_removed_with_components
+            + self.unreferenced_vertices_removed
+            > 0
+    }
+
+    /// One human-readable line per step that changed something (empty when nothing did).
+    pub fn lines(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut say = |n: usize, text: String| {
+            if n > 0 {
+                out.push(text);
+            }
+        };
+        say(
+            self.vertices_merged,
+            format!(
+                "merged {} coincident vertices (within {:.3e})",
+                self.vertices_merged, self.merge_distance
+            ),
+        );
+        say(
+            self.degenerate_faces_removed,
+            format!(
+                "removed {} faces with repeated corners",
+                self.degenerate_faces_removed
+            ),
+        );
+        say(
+            self.zero_area_faces_removed,
+            format!("removed {} zero-area faces", self.zero_area_faces_removed),
+        );
+        say(
+            self.duplicate_faces_removed,
+            format!("removed {} duplicate faces", self.duplicate_faces_removed),
+        );
+        say(
+            self.vertices_split,
+            format!(
+                "split {} non-manifold edges and {} non-manifold vertices ({} vertex copies)",
+                self.non_manifold_edges, self.non_manifold_vertices, self.vertices_split
+            ),
+        );
+        say(
+            self.faces_flipped,
+            format!(
+                "flipped {} faces for a consistent outward orientation",
+                self.faces_flipped
+            ),
+        );
+        say(
+            self.orientation_conflicts,
+            format!(
+                "{} edges stay inconsistently oriented (non-orientable surface)",
+                self.orientation_conflicts
+            ),
+        );
+        say(
+            self.components_removed,
+            format!(
+                "removed {} small components ({} faces) of {}",
+                self.components_removed, self.faces_removed_with_components, self.components_found
+            ),
+        );
+        say(
+            self.unreferenced_vertices_removed,
+            format!(
+                "removed {} unreferenced vertices",
+                self.unreferenced_vertices_removed
+            ),
+        );
+        out
+    }
+}
+
+/// Working state: the mesh plus maps back to the input.
+struct Work {
+    mesh: Mesh,
+    vertex_map: Vec<u32>,
+    face_map: Vec<u32>,
+    /// Per face: reversed relative to the input.
+    flipped: Vec<bool>,
+}
+
+impl Work {
+    fn keep_faces(&mut self, keep: impl Fn(usize) -> bool) -> usize {
+        let before = self.mesh.faces.len();
+        let mut k = 0;
+        for f in 0..before {
+            if keep(f) {
+                self.mesh.faces[k] = self.mesh.faces[f];
+                self.face_map[k] = self.face_map[f];
+                self.flipped[k] = self.flipped[f];
+                k += 1;
+            }
+        }
+        self.mesh.faces.truncate(k);
+        self.face_map.truncate(k);
+        self.flipped.truncate(k);
+        before - k
+    }
+
+    /// Append a copy of vertex `v` (position and attributes); returns its index.
+    fn copy_vertex(&mut self, v: usize) -> u32 {
+        let m = &mut self.mesh;
+        m.positions.push(m.positions[v]);
+        if let Some(n) = &mut m.normals {
+            n.push(n[v]);
+        }
+        if let Some(c) = &mut m.colors {
+            c.push(c[v]);
+        }
+        if let Some(l) = &mut m.labels {
+            l.push(l[v]);
+        }
+        self.vertex_map.push(self.vertex_map[v]);
+        (m.positions.len() - 1) as u32
+    }
+}
+
+/// Repair `mesh` (see the [module docs](self) for the steps).
+///
+/// # Errors
+/// [`Error::NonFinite`], [`Error::IndexOutOfRange`] or [`Error::AttributeLength`] for an
+/// invalid mesh; [`Error::Empty`] when no face is left (for example when every face was
+/// degenerate).
+pub fn repair(mesh: Mesh, options: &RepairOptions) -> Result<(Mesh, RepairReport)> {
+    mesh.validate()?;
+    let mut report = RepairReport {
+        input_vertices: mesh.vertex_count(),
+        input_faces: mesh.face_count(),
+        ..Default::default()
+    };
+    let nv = mesh.vertex_count();
+    let nf = mesh.face_count();
+    let mut w = Work {
+        mesh,
+        vertex_map: (0..nv as u32).collect(),
+        face_map: (0..nf as u32).collect(),
+        flipped: vec![false; nf],
+    };
+    if options.merge_tolerance >= 0.0 && nv > 0 {
+        let diag = w.mesh.bounding_box().map_or(0.0, |b| b.diagonal());
+        report.merge_distance = options.merge_tolerance * diag;
+        report.vertices_merged = merge_vertices(&mut w, report.merge_distance);
+    }
+    if options.remove_degenerate {
+        let m = &w.mesh;
+        let repeated = |f: usize| {
+            let [a, b, c] = m.faces[f];
+            a == b || b == c || a == c
+        };
+        let zero = |f: usize| {
+            let [a, b, c] = m.triangle(f);
+            let longest = (b - a)
+                .length_squared()
+                .max((c - b).length_squared())
+                .max((a - c).length_squared());
+            (b - a).cross(c - a).length() <= 1e-12 * longest
+        };
+        let flags: Vec<u8> = (0..m.faces.len())
+            .map(|f| {
+                if repeated(f) {
+                    1
+                } else if zero(f) {
+                    2
+                } else {
+                    0
+                }
+            })
+            .collect();
+        report.degenerate_faces_removed = flags.iter().filter(|&&x| x == 1).count();
+        report.zero_area_faces_removed = flags.iter().filter(|&&x| x == 2).count();
+        w.keep_faces(|f| flags[f] == 0);
+    }
+    if options.remove_duplicate_faces {
+        let mut seen = HashSet::with_capacity(w.mesh.faces.len());
+        let keep: Vec<bool> = w
+            .mesh
+            .faces
+            .iter()
+            .map(|f| {
+                let mut k = *f;
+                k.sort_unstable();
+                seen.insert(k)
+            })
+            .collect();
+        report.duplicate_faces_removed = w.keep_faces(|f| keep[f]);
+    }
+    if options.split_non_manifold {
+        let t = Topology::new(&w.mesh);
+        report.non_manifold_edges = t.non_manifold_edges().len();
+        report.non_manifold_vertices = t.non_manifold_vertices().len();
+        if !t.is_manifold() {
+            report.vertices_split = split_fans(&mut w, &t);
+        }
+    }
+    if options.orient {
+        let (conflicts, turned) = orient(&mut w, options.orient_outward);
+        report.orientation_conflicts = conflicts;
+        report.patches_turned_outward = turned;
+    }
+    report.faces_flipped = w.flipped.iter().filter(|&&f| f).count();
+    if w.mesh.faces.is_empty() {
+        return Err(Error::Empty(
+            "no faces are left after removing degenerate and duplicate faces".into(),
+        ));
+    }
+    {
+        let t = Topology::new(&w.mesh);
+        let comps = t.components();
+        report.components_found = comps.len();
+        let total: f64 = comps.iter().map(|c| c.area).sum();
+        let mut remove = vec![false; comps.len()];
+        for (i, c) in comps.iter().enumerate().skip(1) {
+            remove[i] = options.keep_largest_only || c.area < options.min_component_area * total;
+        }
+        if remove.iter().any(|&r| r) {
+            for (i, c) in comps.iter().enumerate() {
+                if remove[i] {
+                    report.components_removed += 1;
+                    report.removed_component_areas.push(c.area);
+                }
+            }
+            let fc = t.face_component();
+            report.faces_removed_with_components = w.keep_faces(|f| !remove[fc[f] as usize]);
+        }
+    }
+    if options.remove_unreferenced {
+        report.unreferenced_vertices_removed = compact_vertices(&mut w);
+    }
+    let t = Topology::new(&w.mesh);
+    let s = t.summary();
+    report.output_vertices = w.mesh.vertex_count();
+    report.output_faces = w.mesh.face_count();
+    report.output_components = s.components;
+    report.boundary_loops = s.boundary_loops;
+    report.boundary_loop_lengths = s.boundary_loop_lengths;
+    report.closed = s.closed;
+    report.vertex_map = w.vertex_map;
+    report.face_map = w.face_map;
+    w.mesh.validate()?;
+    Ok((w.mesh, report))
+}
+
+/// Merge each vertex into the lowest-index earlier vertex within `dist` (grid hashing with
+/// cells of size `dist`; exact matching when `dist` is 0). Returns the number merged.
+fn merge_vertices(w: &mut Work, dist: f64) -> usize {
+    let m = &mut w.mesh;
+    let n = m.positions.len();
+    let mut target: Vec<u32> = (0..n as u32).collect();
+    let mut merged = 0;
+    if dist > 0.0 && dist.is_finite() {
+        let inv = 1.0 / dist;
+        let cell = |p: DVec3| {
+            let c = (p * inv).floor();
+            [c.x as i64, c.y as i64, c.z as i64]
+        };
+        // Representatives per cell as linked lists: head per cell, next per vertex.
+        let mut head: HashMap<[i64; 3], u32> = HashMap::with_capacity(n);
+        let mut next = vec![u32::MAX; n];
+        let d2 = dist * dist;
+        for v in 0..n {
+            let p = m.positions[v];
+            let c = cell(p);
+            let mut best = u32::MAX;
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let k = [c[0] + dx, c[1] + dy, c[2] + dz];
+                        let mut r = head.get(&k).copied().unwrap_or(u32::MAX);
+                        while r != u32::MAX {
+                            if r < best && m.positions[r as usize].distance_squared(p) <= d2 {
+                                best = r;
+                            }
+                            r = next[r as usize];
+                        }
+                    }
+                }
+            }
+            if best != u32::MAX {
+                target[v] = best;
+                merged += 1;
+            } else {
+                let h = head.entry(c).or_insert(u32::MAX);
+                next[v] = *h;
+                *h = v as u32;
+            }
+        }
+    } else {
+        let mut seen: HashMap<[u64; 3], u32> = HashMap::with_capacity(n);
+        for (v, (p, slot)) in m.positions.iter().zip(target.iter_mut()).enumerate() {
+            let key = [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits);
+            let t = *seen.entry(key).or_insert(v as u32);
+            if t != v as u32 {
+                *slot = t;
+                merged += 1;
+            }
+        }
+    }
+    if merged > 0 {
+        for f in &mut m.faces {
+            for v in f.iter_mut() {
+                *v = target[*v as usize];
+            }
+        }
+    }
+    merged
+}
+
+/// Give every fan but the first of each vertex its own vertex copy. Returns copies added.
+fn split_fans(w: &mut Work, t: &Topology) -> usize {
+    let nv = w.mesh.vertex_count();
+    let mut added = 0;
+    let mut fan = Vec::new();
+    let mut copies: Vec<u32> = Vec::new();
+    for v in 0..nv {
+        if t.vertex_faces(v).len() < 2 {
+            continue;
+        }
+        let n = t.fans_into(&w.mesh, v, &mut fan);
+        if n < 2 {
+            continue;
+        }
+        // Fan 0 keeps `v`; fans 1.. get copies.
+        copies.clear();
+        copies.push(v as u32);
+        for _ in 1..n {
+            copies.push(w.copy_vertex(v));
+            added += 1;
+        }
+        for (&f, &id) in t.vertex_faces(v).iter().zip(&fan) {
+            if id == 0 {
+                continue;
+            }
+            for slot in w.mesh.faces[f as usize].iter_mut() {
+                if *slot as usize == v {
+                    *slot = copies[id as usize];
+                }
+            }
+        }
+    }
+    added
+}
+
+/// Consistent orientation by BFS over manifold edges, then outward per patch. Returns
+/// (conflicting edges, patches turned outward).
+fn orient(w: &mut Work, outward: bool) -> (usize, usize) {
+    let t = Topology::new(&w.mesh);
+    let nf = w.mesh.faces.len();
+    let mut visited = vec![false; nf];
+    let mut conflicts = 0;
+    let mut turned = 0;
+    let mut queue = VecDeque::new();
+    // Does face f traverse a → b?
+    let forward = |faces: &[[u32; 3]], f: usize, a: u32, b: u32| {
+        let t = faces[f];
+        (0..3).any(|k| t[k] == a && t[(k + 1) % 3] == b)
+    };
+    let mut patch: Vec<usize> = Vec::new();
+    for seed in 0..nf {
+        if visited[seed] {
+            continue;
+        }
+        visited[seed] = true;
+        queue.push_back(seed);
+        patch.clear();
+        while let Some(f) = queue.pop_front() {
+            patch.push(f);
+            for side in 0..3 {
+                let e = t.face_edges()[f][side] as usize;
+                let ef = t.edge_faces(e);
+                if ef.len() != 2 {
+                    continue;
+                }
+                let g = if ef[0] as usize == f { ef[1] } else { ef[0] } as usize;
+                let [a, b] = t.edges()[e];
+                let same = forward(&w.mesh.faces, f, a, b) == forward(&w.mesh.faces, g, a, b);
+                if !visited[g] {
+                    visited[g] = true;
+                    if same {
+                        w.mesh.faces[g].swap(1, 2);
+                        w.flipped[g] = !w.flipped[g];
+                    }
+                    queue.push_back(g);
+                } else if same && g > f {
+                    conflicts += 1;
+                }
+            }
+        }
+        if outward {
+            // Signed volume about the patch centroid, compared with a sphere of equal area.
+            let m = &w.mesh;
+            let (mut area, mut c) = (0.0, DVec3::ZERO);
+            for &f in &patch {
+                let a = m.face_area(f);
+                let [p, q, r] = m.triangle(f);
+                area += a;
+                c += (p + q + r) * (a / 3.0);
+            }
+            if area <= 0.0 {
+                continue;
+            }
+            c /= area;
+            let vol: f64 = patch
+                .iter()
+                .map(|&f| {
+                    let [p, q, r] = m.triangle(f);
+                    (p - c).cross(q - c).dot(r - c) / 6.0
+                })
+                .sum();
+            let closed = patch
+                .iter()
+                .all(|&f| (0..3).all(|s| t.edge_faces(t.face_edges()[f][s] as usize).len() == 2));
+            let sphere = area.powf(1.5) / (6.0 * std::f64::consts::PI.sqrt());
+            if vol < 0.0 && (closed || -vol >= 0.01 * sphere) {
+                turned += 1;
+                for &f in &patch {
+                    w.mesh.faces[f].swap(1, 2);
+                    w.flipped[f] = !w.flipped[f];
+                }
+            }
+        }
+    }
+    (conflicts, turned)
+}
+
+/// Drop vertices no face uses; returns how many.
+fn compact_vertices(w: &mut Work) -> usize {
+    let n = w.mesh.vertex_count();
+    let mut used = vec![false; n];
+    for f in &w.mesh.faces {
+        for &v in f {
+            used[v as usize] = true;
+        }
+    }
+    let removed = used.iter().filter(|&&u| !u).count();
+    if removed == 0 {
+        return 0;
+    }
+    let mut new_of_old = vec![u32::MAX; n];
+    let mut k = 0u32;
+    for v in 0..n {
+        if used[v] {
+            new_of_old[v] = k;
+            k += 1;
+        }
+    }
+    fn keep<T: Copy>(xs: &mut Vec<T>, used: &[bool]) {
+        let mut k = 0;
+        for v in 0..xs.len() {
+            if used[v] {
+                xs[k] = xs[v];
+                k += 1;
+            }
+        }
+        xs.truncate(k);
+    }
+    let m = &mut w.mesh;
+    keep(&mut m.positions, &used);
+    if let Some(x) = &mut m.normals {
+        keep(x, &used);
+    }
+    if let Some(x) = &mut m.colors {
+        keep(x, &used);
+    }
+    if let Some(x) = &mut m.labels {
+        keep(x, &used);
+    }
+    keep(&mut w.vertex_map, &used);
+    for f in &mut m.faces {
+        for v in f.iter_mut() {
+            *v = new_of_old[*v as usize];
+        }
+    }
+    removed
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,338 @@
+//! The generated corpus of broken meshes: each defect gives the documented repair or error.
+
+use super::*;
+use crate::shapes;
+
+/// Output vertices sit where their input vertices were; output faces use the positions of
+/// their input faces (possibly reordered or reversed), up to the merge distance.
+fn check_maps(input: &Mesh, out: &Mesh, r: &RepairReport) {
+    assert_eq!(r.vertex_map.len(), out.vertex_count());
+    assert_eq!(r.face_map.len(), out.face_count());
+    for (v, &o) in r.vertex_map.iter().enumerate() {
+        assert_eq!(out.positions[v], input.positions[o as usize]);
+    }
+    let tol = r.merge_distance;
+    for (f, &o) in r.face_map.iter().enumerate() {
+        let a = out.triangle(f);
+        let b = input.triangle(o as usize);
+        for p in a {
+            assert!(
+                b.iter().any(|q| q.distance(p) <= tol),
+                "face {f} (input {o}): {a:?} vs {b:?}"
+            );
+        }
+    }
+    assert_eq!(r.output_vertices, out.vertex_count());
+    assert_eq!(r.output_faces, out.face_count());
+}
+
+fn run(m: &Mesh) -> (Mesh, RepairReport) {
+    let (out, r) = repair(m.clone(), &RepairOptions::default()).unwrap();
+    check_maps(m, &out, &r);
+    out.validate().unwrap();
+    (out, r)
+}
+
+/// Idempotence: repairing a repaired mesh changes nothing.
+fn assert_stable(m: &Mesh) {
+    let (again, r) = repair(m.clone(), &RepairOptions::default()).unwrap();
+    assert!(!r.changed(), "second repair changed: {:?}", r.lines());
+    assert_eq!(&again, m);
+}
+
+#[test]
+fn clean_mesh_is_unchanged() {
+    let m = shapes::icosphere(1.0, 3);
+    let (out, r) = run(&m);
+    assert!(!r.changed());
+    assert!(r.lines().is_empty());
+    assert_eq!(out, m);
+    assert!(r.closed);
+    assert_eq!((r.boundary_loops, r.output_components), (0, 1));
+}
+
+#[test]
+fn unwelded_triangle_soup_is_welded() {
+    let m = shapes::icosphere(1.0, 2);
+    let soup = Mesh {
+        positions: m
+            .faces
+            .iter()
+            .flat_map(|f| f.map(|v| m.positions[v as usize]))
+            .collect(),
+        faces: (0..m.face_count() as u32)
+            .map(|f| [3 * f, 3 * f + 1, 3 * f + 2])
+            .collect(),
+        ..Default::default()
+    };
+    let (out, r) = run(&soup);
+    assert_eq!(r.vertices_merged, 3 * m.face_count() - m.vertex_count());
+    assert_eq!(r.unreferenced_vertices_removed, r.vertices_merged);
+    assert_eq!(out.vertex_count(), m.vertex_count());
+    assert!(r.closed && Topology::new(&out).is_manifold());
+    // Near-coincident copies (within the tolerance) merge too; farther ones do not.
+    let mut near = soup.clone();
+    near.positions[0] += DVec3::splat(1e-8);
+    assert_eq!(run(&near).1.vertices_merged, r.vertices_merged);
+    let mut far = soup;
+    far.positions[0] += DVec3::splat(1e-3);
+    assert_eq!(run(&far).1.vertices_merged, r.vertices_merged - 1);
+    assert_stable(&out);
+}
+
+#[test]
+fn invalid_input_is_an_error() {
+    let mut m = shapes::icosphere(1.0, 1);
+    m.positions[7].y = f64::NAN;
+    let e = repair(m, &RepairOptions::default()).unwrap_err();
+    assert!(matches!(e, Error::NonFinite { vertex: 7, .. }), "{e}");
+    let mut m = shapes::icosphere(1.0, 1);
+    m.faces[3][1] = 1000;
+    let e = repair(m, &RepairOptions::default()).unwrap_err();
+    assert!(
+        e.to_string().contains("face 3 refers to vertex 1000"),
+        "{e}"
+    );
+    // Every face degenerate: nothing left.
+    let m = Mesh::new(
+        vec![DVec3::ZERO, DVec3::X, DVec3::Y],
+        vec![[0, 0, 1], [1, 2, 2]],
+    )
+    .unwrap();
+    assert!(matches!(
+        repair(m, &RepairOptions::default()),
+        Err(Error::Empty(_))
+    ));
+}
+
+#[test]
+fn degenerate_and_duplicate_faces_are_dropped() {
+    let mut m = shapes::icosphere(1.0, 2);
+    let n = m.vertex_count() as u32;
+    m.faces.push([0, 0, 1]); // repeated corner
+                             // Collinear corners: a new vertex at the midpoint of an edge, face (a, mid, b).
+    let [a, b, _] = m.faces[0];
+    m.positions
+        .push((m.positions[a as usize] + m.positions[b as usize]) * 0.5);
+    m.faces.push([a, n, b]);
+    let f5 = m.faces[5];
+    m.faces.push(f5); // exact duplicate
+    m.faces.push([f5[0], f5[2], f5[1]]); // reversed duplicate
+    let (out, r) = run(&m);
+    assert_eq!(r.degenerate_faces_removed, 1);
+    assert_eq!(r.zero_area_faces_removed, 1);
+    assert_eq!(r.duplicate_faces_removed, 2);
+    assert_eq!(r.unreferenced_vertices_removed, 1);
+    assert_eq!(out.face_count(), 320);
+    assert!(r.closed);
+    assert_stable(&out);
+}
+
+#[test]
+fn non_manifold_fan_edge_is_split() {
+    // A closed sphere with a fin: an extra triangle on one of its edges.
+    let mut m = shapes::icosphere(1.0, 2);
+    let [a, b, _] = m.faces[0];
+    m.positions.push(DVec3::splat(3.0));
+    let tip = (m.positions.len() - 1) as u32;
+    m.faces.push([a, b, tip]);
+    // And a "book" of three triangles on one free edge, away from the sphere.
+    let base = m.positions.len() as u32;
+    m.positions.extend([
+        DVec3::new(5.0, 0.0, 0.0),
+        DVec3::new(5.0, 0.0, 1.0),
+        DVec3::new(6.0, 0.0, 0.0),
+        DVec3::new(5.0, 1.0, 0.0),
+        DVec3::new(4.0, 0.0, 0.0),
+    ]);
+    for k in 2..5 {
+        m.faces.push([base, base + 1, base + k]);
+    }
+    let before = Topology::new(&m);
+    assert_eq!(before.non_manifold_edges().len(), 2);
+    let opts = RepairOptions {
+        min_component_area: 0.0,
+        ..Default::default()
+    };
+    let (out, r) = repair(m.clone(), &opts).unwrap();
+    check_maps(&m, &out, &r);
+    assert_eq!(r.non_manifold_edges, 2);
+    let after = Topology::new(&out);
+    assert!(after.is_manifold(), "{:?}", after.summary());
+    // The fin gets its own copies of a and b (2); the book's three pages become separate
+    // triangles (2 copies at each of the 2 spine vertices).
+    assert_eq!(r.vertices_split, 2 + 4);
+    // The sphere stays closed; the fin is a separate triangle now.
+    assert_eq!(after.components().len(), 1 + 1 + 3);
+    assert!(after.boundary_loops().len() == 4);
+    // Repairing again merges the coincident split copies and splits them again: the same mesh.
+    assert_eq!(repair(out.clone(), &opts).unwrap().0, out);
+}
+
+#[test]
+fn bow_tie_vertex_is_split() {
+    // Two closed tetrahedra touching at one vertex.
+    let tet = |o: DVec3, s: f64| -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        (
+            vec![o, o + DVec3::X * s, o + DVec3::Y * s, o + DVec3::Z * s],
+            vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        )
+    };
+    let (p1, f1) = tet(DVec3::ZERO, 1.0);
+    let (p2, f2) = tet(DVec3::ZERO, -1.0);
+    let mut positions = p1;
+    positions.extend(&p2[1..]); // shares vertex 0
+    let mut faces = f1;
+    faces.extend(f2.iter().map(|f| f.map(|v| if v == 0 { 0 } else { v + 3 })));
+    let m = Mesh::new(positions, faces).unwrap();
+    assert_eq!(Topology::new(&m).non_manifold_vertices(), &[0]);
+    let (out, r) = run(&m);
+    assert_eq!((r.non_manifold_vertices, r.vertices_split), (1, 1));
+    assert_eq!(out.vertex_count(), 8);
+    let t = Topology::new(&out);
+    assert!(t.is_manifold() && t.is_closed() && t.components().len() == 2);
+    // Both tetrahedra are oriented outwards (the second was built mirrored, i.e. inside out).
+    assert!(r.patches_turned_outward == 1, "{r:?}");
+    assert!((out.signed_volume() - 2.0 / 6.0).abs() < 1e-12);
+}
+
+#[test]
+fn small_components_are_removed_by_area() {
+    let mut m = shapes::icosphere(1.0, 3);
+    let small = shapes::icosphere(0.05, 1); // 0.25 % of the big sphere's area
+    let base = m.vertex_count() as u32;
+    m.positions
+        .extend(small.positions.iter().map(|p| *p + DVec3::X * 3.0));
+    m.faces
+        .extend(small.faces.iter().map(|f| f.map(|v| v + base)));
+    let (out, r) = run(&m);
+    assert_eq!((r.components_found, r.components_removed), (2, 1));
+    assert_eq!(r.faces_removed_with_components, small.face_count());
+    assert_eq!(r.unreferenced_vertices_removed, small.vertex_count());
+    assert!((r.removed_component_areas[0] - small.area()).abs() < 1e-12);
+    assert_eq!(out.vertex_count(), base as usize);
+    // Threshold off: both kept; keep_largest_only: removed whatever its size.
+    let keep_all = RepairOptions {
+        min_component_area: 0.0,
+        ..Default::default()
+    };
+    assert_eq!(repair(m.clone(), &keep_all).unwrap().1.output_components, 2);
+    let mut two_big = shapes::icosphere(1.0, 2);
+    let b2 = two_big.vertex_count() as u32;
+    let other = shapes::icosphere(0.9, 2);
+    two_big
+        .positions
+        .extend(other.positions.iter().map(|p| *p + DVec3::X * 5.0));
+    two_big
+        .faces
+        .extend(other.faces.iter().map(|f| f.map(|v| v + b2)));
+    assert_eq!(run(&two_big).1.output_components, 2);
+    let largest = RepairOptions {
+        keep_largest_only: true,
+        ..Default::default()
+    };
+    let (only, r) = repair(two_big, &largest).unwrap();
+    assert_eq!(
+        (r.components_removed, only.vertex_count()),
+        (1, b2 as usize)
+    );
+}
+
+#[test]
+fn flipped_faces_are_made_consistent_and_outward() {
+    let m = shapes::icosphere(2.0, 3);
+    let mut bad = m.clone();
+    let flipped: Vec<usize> = (0..bad.face_count())
+        .filter(|f| f % 7 == 3 || f % 11 == 0)
+        .collect();
+    for &f in &flipped {
+        bad.faces[f].swap(1, 2);
+    }
+    assert!(!Topology::new(&bad).is_consistently_oriented());
+    let (out, r) = run(&bad);
+    assert_eq!(r.faces_flipped, flipped.len());
+    assert_eq!(out.faces.len(), m.faces.len());
+    assert!(Topology::new(&out).is_consistently_oriented());
+    assert!((out.closed_volume().unwrap() - m.signed_volume()).abs() < 1e-9);
+    // Entirely inside out: turned as a whole.
+    let mut inside_out = m.clone();
+    inside_out.flip_faces();
+    let (out, r) = run(&inside_out);
+    assert_eq!(
+        (r.faces_flipped, r.patches_turned_outward),
+        (m.face_count(), 1)
+    );
+    assert_eq!(out, m);
+}
+
+#[test]
+fn holes_are_counted_with_their_lengths_not_filled() {
+    // A sphere with two polar caps cut off, inside out (like a scan with open ends).
+    let m = shapes::icosphere(1.0, 4);
+    let (mut open, _) = m.submesh(|f| {
+        let z = m.triangle(f).iter().map(|p| p.z).sum::<f64>() / 3.0;
+        z.abs() < 0.6
+    });
+    open.flip_faces();
+    let (out, r) = run(&open);
+    assert_eq!(r.boundary_loops, 2);
+    assert_eq!(r.boundary_loop_lengths.len(), 2);
+    for l in &r.boundary_loop_lengths {
+        // Rims near circles of radius 0.8: 2π·0.8 ≈ 5.03, longer when zig-zagging.
+        assert!(*l > 4.9 && *l < 7.0, "{l}");
+    }
+    assert!(!r.closed);
+    assert_eq!(out.face_count(), open.face_count());
+    // Outward again: the band's normals point away from the axis.
+    let n = out.face_normals();
+    let outward = (0..out.face_count())
+        .filter(|&f| {
+            let c = out.triangle(f).iter().sum::<DVec3>() / 3.0;
+            n[f].dot(DVec3::new(c.x, c.y, 0.0)) > 0.0
+        })
+        .count();
+    assert_eq!(outward, out.face_count());
+    assert_eq!(r.patches_turned_outward, 1);
+}
+
+#[test]
+fn flat_sheets_are_not_flipped_and_mobius_strips_do_not_panic() {
+    let g = shapes::grid(6, 6, 1.0, 1.0);
+    let (out, r) = run(&g);
+    assert_eq!(r.faces_flipped, 0);
+    assert_eq!(out, g);
+    // A Möbius strip: non-orientable, one conflicting edge remains.
+    let n = 24;
+    let mut p = Vec::new();
+    for i in 0..n {
+        let t = std::f64::consts::TAU * i as f64 / n as f64;
+        let (c, s) = ((t / 2.0).cos(), (t / 2.0).sin());
+        for w in [-0.3, 0.3] {
+            let r = 1.0 + w * c;
+            p.push(DVec3::new(r * t.cos(), r * t.sin(), w * s));
+        }
+    }
+    let mut faces = Vec::new();
+    for i in 0..n as u32 {
+        let (a, b) = (2 * i, 2 * i + 1);
+        let (c, d) = if i + 1 == n as u32 {
+            (1, 0)
+        } else {
+            (2 * i + 2, 2 * i + 3)
+        };
+        faces.push([a, c, b]);
+        faces.push([b, c, d]);
+    }
+    let m = Mesh::new(p, faces).unwrap();
+    let (_, r) = run(&m);
+    assert!(r.orientation_conflicts >= 1, "{r:?}");
+    assert_eq!(r.boundary_loops, 1);
+}
+
+#[test]
+fn report_serialises_without_the_maps() {
+    let (_, r) = run(&shapes::icosphere(1.0, 1));
+    let j = serde_json::to_value(&r).unwrap();
+    assert_eq!(j["output_vertices"], 42);
+    assert!(j.get("vertex_map").is_none() && j.get("face_map").is_none());
+}
