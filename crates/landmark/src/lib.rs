@@ -8,6 +8,7 @@
 //! **Where to add a method:** a module `src/<name>/` with a type implementing [`Landmarker`],
 //! a [`Method`] value, and one line in [`registry::METHODS`].
 
+pub mod baselines;
 pub mod boost;
 mod error;
 pub mod model;

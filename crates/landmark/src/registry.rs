@@ -25,7 +25,10 @@ pub struct Method {
 }
 
 /// Every registered method, in the order `--help` lists them.
-pub static METHODS: &[Method] = &[];
+pub static METHODS: &[Method] = &[
+    crate::baselines::RANDOM_VERTEX,
+    crate::baselines::TEMPLATE_NN,
+];
 
 /// The names of all methods, comma-separated, for messages.
 pub fn method_names() -> String {
