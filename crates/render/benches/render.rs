@@ -37,13 +37,40 @@ fn main() {
     let markers: Vec<Marker> = (0..44)
         .map(|i| {
             let a = i as f64 * 0.4;
-            Marker::new(format!("landmark_{i}_l"), DVec3::new(a.cos(), -a.sin().abs(), (i as f64 / 22.0) - 1.0).normalize())
+            Marker::new(
+                format!("landmark_{i}_l"),
+                DVec3::new(a.cos(), -a.sin().abs(), (i as f64 / 22.0) - 1.0).normalize(),
+            )
         })
         .collect();
     let torus = shapes::torus(1.0, 0.35, 320, 160); // 102 400 faces
     let sphere = shapes::icosphere(1.0, 6); // 81 920 faces
-    case("torus, front+side", &torus, vec![View::Front, View::Left], 800, &[]);
-    case("torus, front+side, 44 markers", &torus, vec![View::Front, View::Left], 800, &markers);
-    case("icosphere 6, front+side+back", &sphere, vec![View::Front, View::Left, View::Back], 800, &markers);
-    case("torus, front, 1600 px", &torus, vec![View::Front], 1600, &[]);
+    case(
+        "torus, front+side",
+        &torus,
+        vec![View::Front, View::Left],
+        800,
+        &[],
+    );
+    case(
+        "torus, front+side, 44 markers",
+        &torus,
+        vec![View::Front, View::Left],
+        800,
+        &markers,
+    );
+    case(
+        "icosphere 6, front+side+back",
+        &sphere,
+        vec![View::Front, View::Left, View::Back],
+        800,
+        &markers,
+    );
+    case(
+        "torus, front, 1600 px",
+        &torus,
+        vec![View::Front],
+        1600,
+        &[],
+    );
 }

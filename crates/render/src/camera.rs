@@ -204,11 +204,12 @@ impl BodyFrame {
 
     /// The frame to draw `mesh` in: `up` and `front` where given, guessed otherwise.
     ///
-    /// The guess (until `bodymark_mesh::orient` provides body-aware guesses) is the
-    /// coordinate axis of largest extent for up (positive sign), and for front the
-    /// convention of the up axis: −Y for Z-up meshes, +Z for Y-up meshes (OBJ/SMPL
-    /// convention), +Z for X-up meshes. A given `front` that is parallel to `up` is an error;
-    /// a guessed one is replaced by another axis.
+    /// The guess (until `bodymark_mesh::orient` provides body-aware guesses): up is the
+    /// coordinate axis of largest extent, positive sign; front is the horizontal coordinate
+    /// axis of smaller extent (a body is wider than it is deep), pointing the way the feet
+    /// reach further from the shins (toes versus heels); when the feet do not tell, the
+    /// convention of the up axis: −Y for Z-up meshes, +Z for Y-up meshes. A given `front`
+    /// parallel to `up` is an error; a guessed one is replaced by another axis.
     ///
     /// # Errors
     /// [`Error::Option`] for unusable `up`/`front` vectors.
@@ -220,14 +221,14 @@ impl BodyFrame {
         match front {
             Some(f) => BodyFrame::new(up, f),
             None => {
-                let g = guess_front(up);
+                let g = guess_front(mesh, up);
                 BodyFrame::new(up, g).or_else(|_| BodyFrame::new(up, DVec3::X))
             }
         }
     }
 }
 
-/// Coordinate axis of largest extent (over the vertices used by faces), positive sign.
+/// Coordinate axis of largest extent, positive sign.
 fn guess_up(mesh: &Mesh) -> DVec3 {
     let e = mesh.bounding_box().map(|b| b.extent()).unwrap_or(DVec3::Z);
     if e.z >= e.y && e.z >= e.x {
@@ -239,9 +240,9 @@ fn guess_up(mesh: &Mesh) -> DVec3 {
     }
 }
 
-/// Conventional front for an up axis: Z-up → −Y, Y-up → +Z, otherwise the axis least aligned
-/// with up among −Y, +Z, +X.
-fn guess_front(up: DVec3) -> DVec3 {
+/// Conventional front for an up axis: Z-up → −Y, Y-up → +Z, otherwise the first of −Y, +Z,
+/// +X that is not along up.
+fn conventional_front(up: DVec3) -> DVec3 {
     let u = up.normalize_or_zero();
     for cand in [DVec3::NEG_Y, DVec3::Z, DVec3::X] {
         if u.dot(cand).abs() < 0.7 {
@@ -249,6 +250,75 @@ fn guess_front(up: DVec3) -> DVec3 {
         }
     }
     DVec3::X
+}
+
+/// Front guess: the horizontal coordinate axis of smaller extent, signed by the feet.
+fn guess_front(mesh: &Mesh, up: DVec3) -> DVec3 {
+    let fallback = conventional_front(up);
+    let u = up.normalize_or_zero();
+    let axes = [DVec3::X, DVec3::Y, DVec3::Z];
+    let horizontal: Vec<DVec3> = axes.into_iter().filter(|a| a.dot(u).abs() < 0.7).collect();
+    if horizontal.len() != 2 || mesh.positions.is_empty() {
+        return fallback;
+    }
+    let extent = |a: DVec3| {
+        let (lo, hi) = mesh
+            .positions
+            .iter()
+            .map(|p| p.dot(a))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                (l.min(v), h.max(v))
+            });
+        hi - lo
+    };
+    let (w0, w1) = (extent(horizontal[0]), extent(horizontal[1]));
+    let axis = if w0 <= w1 {
+        horizontal[0]
+    } else {
+        horizontal[1]
+    };
+    // Heights along up, normalised to [0, 1].
+    let (hmin, hmax) = mesh
+        .positions
+        .iter()
+        .map(|p| p.dot(u))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(v), h.max(v))
+        });
+    let span = hmax - hmin;
+    if span.is_nan() || span <= 0.0 {
+        return fallback;
+    }
+    let (mut shin_sum, mut shin_n) = (0.0, 0usize);
+    let (mut fmin, mut fmax) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in &mesh.positions {
+        let t = (p.dot(u) - hmin) / span;
+        let x = p.dot(axis);
+        if t < 0.04 {
+            fmin = fmin.min(x);
+            fmax = fmax.max(x);
+        } else if (0.06..0.14).contains(&t) {
+            shin_sum += x;
+            shin_n += 1;
+        }
+    }
+    if shin_n == 0 || !fmin.is_finite() {
+        return fallback;
+    }
+    let c = shin_sum / shin_n as f64;
+    let (forward, backward) = (fmax - c, c - fmin);
+    let signed = if fallback.dot(axis) < 0.0 {
+        -axis
+    } else {
+        axis
+    };
+    if forward > 1.3 * backward {
+        axis
+    } else if backward > 1.3 * forward {
+        -axis
+    } else {
+        signed
+    }
 }
 
 /// Parse an axis: `x`, `+y`, `-z` (case-insensitive) or three comma-separated numbers.
@@ -418,6 +488,39 @@ mod tests {
         assert_eq!(f.up, DVec3::NEG_Y);
         assert!(f.front.dot(f.up).abs() < 1e-12);
         assert!(BodyFrame::for_mesh(&m, Some(DVec3::Z), Some(DVec3::Z)).is_err());
+    }
+
+    /// A crude standing figure along `up`: a tall narrow box with a foot reaching towards `toes`.
+    fn figure(toes: DVec3) -> Mesh {
+        use bodymark_mesh::shapes::subdivided_box;
+        let mut m = subdivided_box(DVec3::new(-0.3, -0.1, 0.0), DVec3::new(0.3, 0.1, 1.7), 24);
+        let lo = DVec3::new(-0.15, -0.05, 0.0) + toes * 0.02;
+        let foot = subdivided_box(
+            lo.min(lo + toes * 0.25),
+            lo.max(lo + toes * 0.25) + DVec3::new(0.1, 0.1, 0.05),
+            2,
+        );
+        let base = m.positions.len() as u32;
+        m.positions.extend(foot.positions);
+        m.faces.extend(
+            foot.faces
+                .iter()
+                .map(|f| [f[0] + base, f[1] + base, f[2] + base]),
+        );
+        m
+    }
+
+    #[test]
+    fn front_guess_follows_the_toes() {
+        for toes in [DVec3::Y, DVec3::NEG_Y] {
+            let f = BodyFrame::for_mesh(&figure(toes), None, None).unwrap();
+            assert_eq!(f.up, DVec3::Z);
+            assert!(
+                f.front.dot(toes) > 0.99,
+                "toes {toes:?}: front {:?}",
+                f.front
+            );
+        }
     }
 
     #[test]
