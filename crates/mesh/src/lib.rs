@@ -19,6 +19,7 @@ pub mod bvh;
 mod error;
 pub mod io;
 mod mesh;
+pub mod orient;
 pub mod repair;
 pub mod shapes;
 pub mod simplify;
