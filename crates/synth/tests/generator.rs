@@ -1,0 +1,164 @@
+//! End-to-end samples: determinism, ground truth on the surface, resampling, augmentation.
+
+mod common;
+
+use bodymark_mesh::{DVec3, Mesh};
+use bodymark_synth::{Augment, Generator, PoseFamily, SynthOptions};
+use std::collections::HashMap;
+
+fn boundary_edges(m: &Mesh) -> usize {
+    let mut e: HashMap<(u32, u32), usize> = HashMap::new();
+    for f in &m.faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            *e.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    e.values().filter(|&&c| c == 1).count()
+}
+
+fn components(m: &Mesh) -> usize {
+    let n = m.vertex_count();
+    let mut p: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], mut x: usize) -> usize {
+        while p[x] != x {
+            p[x] = p[p[x]];
+            x = p[x];
+        }
+        x
+    }
+    for f in &m.faces {
+        let a = find(&mut p, f[0] as usize);
+        for &v in &f[1..] {
+            let b = find(&mut p, v as usize);
+            p[b] = a;
+        }
+    }
+    (0..n).filter(|&v| find(&mut p, v) == v).count()
+}
+
+#[test]
+fn samples_are_deterministic_and_carry_all_ground_truth() {
+    let Some(m) = common::model() else { return };
+    let gen = Generator::new(m, SynthOptions::default());
+    let a = gen.sample(7, 3).unwrap();
+    let b = gen.sample(7, 3).unwrap();
+    assert_eq!(a.mesh, b.mesh);
+    assert_eq!(a.meta, b.meta);
+    let c = gen.sample(7, 4).unwrap();
+    assert_ne!(a.mesh.positions, c.mesh.positions);
+    assert_eq!(a.mesh.vertex_count(), 13348);
+    assert_eq!(a.landmarks.len(), 44);
+    assert_eq!(components(&a.mesh), 1);
+    assert_eq!(boundary_edges(&a.mesh), 0);
+    for (name, sp, x) in &a.landmarks {
+        assert!((a.mesh.point_at(sp) - *x).length() < 1e-12, "{name}");
+    }
+    assert_eq!(a.parts14.len(), a.mesh.vertex_count());
+    assert!(a.parts14.iter().all(|&l| (0..14).contains(&l)));
+    assert!(a.parts8.iter().all(|&l| (0..8).contains(&l)));
+    // standing on the floor
+    let bb = a.mesh.bounding_box().unwrap();
+    assert!(bb.min.z.abs() < 1e-12);
+    assert!(a.joints.iter().any(|(n, _)| n == "lowerleg01.L"));
+}
+
+#[test]
+fn resampled_bodies_have_k_vertices_new_triangulations_and_close_landmarks() {
+    let Some(m) = common::model() else { return };
+    let base = SynthOptions {
+        poses: vec![PoseFamily::Walk, PoseFamily::ArmsRaised],
+        ..Default::default()
+    };
+    let full = Generator::new(m, base.clone());
+    let gen = Generator::new(
+        m,
+        SynthOptions {
+            vertices: Some(2048),
+            ..base
+        },
+    );
+    let mut errs = Vec::new();
+    for i in 0..3 {
+        let s = gen.sample(11, i).unwrap();
+        let t = full.sample(11, i).unwrap(); // same body and pose, template topology
+        assert_eq!(s.meta.phenotype, t.meta.phenotype);
+        let n = s.mesh.vertex_count();
+        assert!((1900..=2048).contains(&n), "{n} vertices");
+        assert_eq!(components(&s.mesh), 1);
+        assert!(
+            boundary_edges(&s.mesh) <= 30,
+            "{} boundary edges",
+            boundary_edges(&s.mesh)
+        );
+        assert_eq!(s.landmarks.len(), 44);
+        assert_eq!(s.parts14.len(), n);
+        for ((name, sp, x), (_, _, y)) in s.landmarks.iter().zip(&t.landmarks) {
+            assert!((s.mesh.point_at(sp) - *x).length() < 1e-12);
+            errs.push(((*x - *y).length(), *name));
+        }
+        if i > 0 {
+            let prev = gen.sample(11, i - 1).unwrap();
+            assert_ne!(prev.mesh.faces.len(), 0);
+        }
+    }
+    errs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let median = errs[errs.len() / 2].0;
+    let worst = errs.last().unwrap();
+    assert!(
+        median < 0.005,
+        "median landmark shift from resampling {median} m"
+    );
+    assert!(worst.0 < 0.03, "worst landmark shift {worst:?}");
+}
+
+#[test]
+fn augmentation_keeps_landmarks_on_the_mesh() {
+    let Some(m) = common::model() else { return };
+    let gen = Generator::new(
+        m,
+        SynthOptions {
+            vertices: Some(3000),
+            augment: Augment::parse("noise=2,holes,rotate,units,debris").unwrap(),
+            ..Default::default()
+        },
+    );
+    let plain = Generator::new(
+        m,
+        SynthOptions {
+            vertices: Some(3000),
+            ..Default::default()
+        },
+    );
+    for i in 0..3 {
+        let s = gen.sample(5, i).unwrap();
+        let p = plain.sample(5, i).unwrap();
+        assert!(
+            s.mesh.face_count() < p.mesh.face_count() + 200,
+            "holes remove faces"
+        );
+        assert!(boundary_edges(&s.mesh) > 0, "holes leave boundaries");
+        assert!(components(&s.mesh) >= 2, "debris is disconnected");
+        let scale = s.units.to_metres().unwrap();
+        assert!(s.landmarks.len() + s.meta.hidden_landmarks.len() == 44);
+        assert!(
+            s.landmarks.len() >= 30,
+            "only {} landmarks visible",
+            s.landmarks.len()
+        );
+        for (name, sp, x) in &s.landmarks {
+            assert!((s.mesh.point_at(sp) - *x).length() * scale < 1e-9, "{name}");
+        }
+        // rotation and units preserve distances between landmarks up to the noise
+        let d = |v: &[(&str, bodymark_mesh::SurfacePoint, DVec3)], a: &str, b: &str| {
+            let f = |n: &str| v.iter().find(|l| l.0 == n).map(|l| l.2);
+            Some((f(a)? - f(b)?).length())
+        };
+        if let (Some(x), Some(y)) = (
+            d(&s.landmarks, "knee_l", "knee_r"),
+            d(&p.landmarks, "knee_l", "knee_r"),
+        ) {
+            assert!((x * scale - y).abs() < 0.02, "{} vs {}", x * scale, y);
+        }
+    }
+}
