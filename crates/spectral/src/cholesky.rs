@@ -12,8 +12,21 @@ use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
     SymmetricOrdering,
 };
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::{Conj, MatMut, Par, Side};
 use std::sync::Arc;
+
+/// Layout of the Cholesky factor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FactorKind {
+    /// Let faer choose from the estimated flop count (default).
+    #[default]
+    Auto,
+    /// Column-by-column factor (best for very sparse factors and single right-hand sides).
+    Simplicial,
+    /// Dense supernodes (best for larger factors and blocks of right-hand sides).
+    Supernodal,
+}
 
 /// The symbolic part of a sparse Cholesky factorisation, shareable between numeric ones.
 #[derive(Debug, Clone)]
@@ -27,16 +40,28 @@ impl CholeskyPattern {
     /// # Errors
     /// [`Error::Factorization`] when faer cannot allocate the analysis.
     pub fn new(a: &SparseMatrix, what: &'static str) -> Result<Self> {
-        let inner = factorize_symbolic_cholesky(
-            a.symbolic(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| Error::Factorization {
-            what,
-            message: format!("{e:?}"),
-        })?;
+        Self::with_kind(a, what, FactorKind::Auto)
+    }
+
+    /// Like [`Self::new`], choosing the factor layout explicitly.
+    ///
+    /// # Errors
+    /// [`Error::Factorization`] when faer cannot allocate the analysis.
+    pub fn with_kind(a: &SparseMatrix, what: &'static str, kind: FactorKind) -> Result<Self> {
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: match kind {
+                FactorKind::Auto => SupernodalThreshold::AUTO,
+                FactorKind::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
+                FactorKind::Supernodal => SupernodalThreshold::FORCE_SUPERNODAL,
+            },
+            ..Default::default()
+        };
+        let inner =
+            factorize_symbolic_cholesky(a.symbolic(), Side::Lower, SymmetricOrdering::Amd, params)
+                .map_err(|e| Error::Factorization {
+                    what,
+                    message: format!("{e:?}"),
+                })?;
         Ok(CholeskyPattern {
             inner: Arc::new(inner),
         })
@@ -45,6 +70,14 @@ impl CholeskyPattern {
     /// Number of stored values of the factor.
     pub fn factor_nnz(&self) -> usize {
         self.inner.len_val()
+    }
+
+    /// Whether faer chose (or was told to use) the supernodal layout.
+    pub fn is_supernodal(&self) -> bool {
+        matches!(
+            self.inner.raw(),
+            faer::sparse::linalg::cholesky::SymbolicCholeskyRaw::Supernodal(_)
+        )
     }
 }
 

@@ -25,12 +25,15 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod cholesky;
+pub mod eigen;
 mod error;
 pub mod geodesic;
 pub(crate) mod geometry;
+mod laplace_beltrami;
 pub mod laplacian;
 pub mod mass;
 pub mod sparse;
 pub mod topology;
 
 pub use error::{Error, Result};
+pub use laplace_beltrami::LaplaceBeltrami;

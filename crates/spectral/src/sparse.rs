@@ -144,6 +144,20 @@ pub fn matmul_dense(a: &SparseMatrix, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>
     }
 }
 
+/// `A ← A + s·diag(d)` in place.
+///
+/// # Panics
+/// If a diagonal entry is missing from the pattern or `d.len() != n`.
+pub(crate) fn add_diagonal_in_place(a: &mut SparseMatrix, d: &[f64], s: f64) {
+    let n = a.ncols();
+    assert_eq!(d.len(), n);
+    let diag = diagonal_positions(a);
+    let (_, val) = a.parts_mut();
+    for j in 0..n {
+        val[diag[j]] += s * d[j];
+    }
+}
+
 /// Positions of the diagonal entries in the value array.
 ///
 /// # Panics

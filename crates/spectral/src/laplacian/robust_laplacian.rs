@@ -580,7 +580,10 @@ mod tests {
         let r = point_cloud_laplacian(&mesh.positions, &PointCloudOptions::default()).unwrap();
         let n = mesh.vertex_count();
         let total: f64 = r.mass.iter().sum();
-        assert!((total - 4.0 * std::f64::consts::PI).abs() < 0.05 * 4.0 * std::f64::consts::PI, "{total}");
+        assert!(
+            (total - 4.0 * std::f64::consts::PI).abs() < 0.05 * 4.0 * std::f64::consts::PI,
+            "{total}"
+        );
         assert!(off_diagonal_max(&r.laplacian) <= 1e-12);
         let ones = vec![1.0; n];
         let mut y = vec![0.0; n];
