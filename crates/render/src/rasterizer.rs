@@ -6,10 +6,13 @@
 //! shows). The result is a G-buffer — nearest depth and face per sample — that the shading
 //! pass turns into colours; barycentric coordinates are recomputed there from the face.
 
+use rayon::prelude::*;
+
 /// Face id of a sample that no triangle covers.
 pub(crate) const NO_FACE: u32 = u32::MAX;
 
-/// Nearest depth and face id per sample, `width × height`, row-major from the top.
+/// Nearest depth and face id per sample, `width × height`, row-major from the top, and the
+/// edge-function set-up of every face that covers a sample.
 pub(crate) struct GBuffer {
     pub width: usize,
     pub height: usize,
@@ -17,6 +20,8 @@ pub(crate) struct GBuffer {
     pub depth: Vec<f32>,
     /// Face covering the sample, or [`NO_FACE`].
     pub face: Vec<u32>,
+    /// Set-up per face (`None` for faces off-screen or degenerate on screen).
+    pub setups: Vec<Option<TriangleSetup>>,
 }
 
 /// Edge-function set-up of one screen triangle.
@@ -70,64 +75,101 @@ impl TriangleSetup {
     }
 }
 
+/// Rows per band of parallel rasterisation.
+const BAND: usize = 32;
+
 /// Rasterise `faces` over screen-space vertices `screen` (`[x, y, depth]`, pixels, y down)
 /// into a `width × height` G-buffer.
+///
+/// Faces are binned into horizontal bands that are rasterised in parallel, each band taking
+/// its faces in mesh order, so the result does not depend on the number of threads.
 pub(crate) fn rasterize(
     screen: &[[f64; 3]],
     faces: &[[u32; 3]],
     width: usize,
     height: usize,
 ) -> GBuffer {
-    let mut g = GBuffer {
-        width,
-        height,
-        depth: vec![f32::NEG_INFINITY; width * height],
-        face: vec![NO_FACE; width * height],
-    };
-    // Samples on an edge belong to both triangles; the tolerance closes rounding cracks.
-    const EPS: f64 = -1e-9;
-    for (f, tri) in faces.iter().enumerate() {
-        let p = [
-            screen[tri[0] as usize],
-            screen[tri[1] as usize],
-            screen[tri[2] as usize],
-        ];
-        let xmin = p[0][0].min(p[1][0]).min(p[2][0]);
-        let xmax = p[0][0].max(p[1][0]).max(p[2][0]);
-        let ymin = p[0][1].min(p[1][1]).min(p[2][1]);
-        let ymax = p[0][1].max(p[1][1]).max(p[2][1]);
-        // Sample centres at i + 0.5 inside [xmin, xmax].
-        let x0 = (xmin - 0.5).ceil().max(0.0);
-        let x1 = (xmax - 0.5).floor().min(width as f64 - 1.0);
-        let y0 = (ymin - 0.5).ceil().max(0.0);
-        let y1 = (ymax - 0.5).floor().min(height as f64 - 1.0);
-        if x0 > x1 || y0 > y1 {
-            continue;
-        }
-        let Some(t) = TriangleSetup::new(p) else {
-            continue;
-        };
-        let (x0, x1, y0, y1) = (x0 as usize, x1 as usize, y0 as usize, y1 as usize);
-        let z = [p[0][2], p[1][2], p[2][2]];
-        for y in y0..=y1 {
-            let sy = y as f64 + 0.5;
-            let row = y * width;
-            for x in x0..=x1 {
-                let sx = x as f64 + 0.5;
-                let w = t.bary(sx, sy);
-                if w[0] < EPS || w[1] < EPS || w[2] < EPS {
-                    continue;
-                }
-                let d = (w[0] * z[0] + w[1] * z[1] + w[2] * z[2]) as f32;
-                let i = row + x;
-                if d > g.depth[i] {
-                    g.depth[i] = d;
-                    g.face[i] = f as u32;
-                }
+    // Per face: set-up and the inclusive pixel-centre box it can cover.
+    let prepared: Vec<Option<(TriangleSetup, [usize; 4])>> = faces
+        .par_iter()
+        .map(|tri| {
+            let p = [
+                screen[tri[0] as usize],
+                screen[tri[1] as usize],
+                screen[tri[2] as usize],
+            ];
+            let xmin = p[0][0].min(p[1][0]).min(p[2][0]);
+            let xmax = p[0][0].max(p[1][0]).max(p[2][0]);
+            let ymin = p[0][1].min(p[1][1]).min(p[2][1]);
+            let ymax = p[0][1].max(p[1][1]).max(p[2][1]);
+            // Sample centres at i + 0.5 inside [xmin, xmax].
+            let x0 = (xmin - 0.5).ceil().max(0.0);
+            let x1 = (xmax - 0.5).floor().min(width as f64 - 1.0);
+            let y0 = (ymin - 0.5).ceil().max(0.0);
+            let y1 = (ymax - 0.5).floor().min(height as f64 - 1.0);
+            if !(x0 <= x1 && y0 <= y1) {
+                return None;
+            }
+            let t = TriangleSetup::new(p)?;
+            Some((t, [x0 as usize, x1 as usize, y0 as usize, y1 as usize]))
+        })
+        .collect();
+    let bands = height.div_ceil(BAND);
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
+    for (f, prep) in prepared.iter().enumerate() {
+        if let Some((_, [_, _, y0, y1])) = prep {
+            for bin in &mut bins[y0 / BAND..=y1 / BAND] {
+                bin.push(f as u32);
             }
         }
     }
-    g
+    let mut depth = vec![f32::NEG_INFINITY; width * height];
+    let mut face = vec![NO_FACE; width * height];
+    // Samples on an edge belong to both triangles; the tolerance closes rounding cracks.
+    const EPS: f64 = -1e-9;
+    depth
+        .par_chunks_mut(width * BAND)
+        .zip(face.par_chunks_mut(width * BAND))
+        .zip(bins.par_iter())
+        .enumerate()
+        .for_each(|(band, ((depth, face), bin))| {
+            let row0 = band * BAND;
+            let row1 = (row0 + BAND).min(height) - 1;
+            for &f in bin {
+                let Some((t, [x0, x1, y0, y1])) = &prepared[f as usize] else {
+                    continue;
+                };
+                let tri = faces[f as usize];
+                let z = [
+                    screen[tri[0] as usize][2],
+                    screen[tri[1] as usize][2],
+                    screen[tri[2] as usize][2],
+                ];
+                for y in (*y0).max(row0)..=(*y1).min(row1) {
+                    let sy = y as f64 + 0.5;
+                    let row = (y - row0) * width;
+                    for x in *x0..=*x1 {
+                        let w = t.bary(x as f64 + 0.5, sy);
+                        if w[0] < EPS || w[1] < EPS || w[2] < EPS {
+                            continue;
+                        }
+                        let d = (w[0] * z[0] + w[1] * z[1] + w[2] * z[2]) as f32;
+                        let i = row + x;
+                        if d > depth[i] {
+                            depth[i] = d;
+                            face[i] = f;
+                        }
+                    }
+                }
+            }
+        });
+    GBuffer {
+        width,
+        height,
+        depth,
+        face,
+        setups: prepared.into_iter().map(|p| p.map(|(t, _)| t)).collect(),
+    }
 }
 
 #[cfg(test)]
@@ -161,6 +203,58 @@ mod tests {
         // Order does not matter.
         let rev = rasterize(&screen, &[[4, 5, 6], [0, 2, 3], [0, 1, 2]], 10, 8);
         assert_eq!(rev.depth, with_near.depth);
+    }
+
+    /// Every sample against every triangle, no binning: the reference for [`rasterize`].
+    fn brute_force(screen: &[[f64; 3]], faces: &[[u32; 3]], w: usize, h: usize) -> Vec<u32> {
+        let mut depth = vec![f32::NEG_INFINITY; w * h];
+        let mut face = vec![NO_FACE; w * h];
+        for (f, tri) in faces.iter().enumerate() {
+            let p = [
+                screen[tri[0] as usize],
+                screen[tri[1] as usize],
+                screen[tri[2] as usize],
+            ];
+            let Some(t) = TriangleSetup::new(p) else {
+                continue;
+            };
+            for y in 0..h {
+                for x in 0..w {
+                    let b = t.bary(x as f64 + 0.5, y as f64 + 0.5);
+                    if b.iter().any(|&v| v < -1e-9) {
+                        continue;
+                    }
+                    let d = (b[0] * p[0][2] + b[1] * p[1][2] + b[2] * p[2][2]) as f32;
+                    if d > depth[y * w + x] {
+                        depth[y * w + x] = d;
+                        face[y * w + x] = f as u32;
+                    }
+                }
+            }
+        }
+        face
+    }
+
+    #[test]
+    fn banded_rasteriser_matches_brute_force() {
+        // A projected sphere with random-ish depth perturbations, across several bands.
+        let mesh = bodymark_mesh::shapes::icosphere(1.0, 3);
+        let (w, h) = (90, 101);
+        let screen: Vec<[f64; 3]> = mesh
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                [
+                    45.0 + 40.0 * p.x,
+                    50.0 - 48.0 * p.z,
+                    -p.y + 0.01 * ((i * 7919 % 13) as f64),
+                ]
+            })
+            .collect();
+        let g = rasterize(&screen, &mesh.faces, w, h);
+        assert_eq!(g.face, brute_force(&screen, &mesh.faces, w, h));
+        assert!(g.face.iter().filter(|&&f| f != NO_FACE).count() > 4000);
     }
 
     #[test]

@@ -13,6 +13,7 @@ use crate::shading::{shade, Pass, Shading, Surface};
 use crate::{Coloring, Error, Image, Result};
 use bodymark_data::catalog::{Side, LANDMARKS};
 use bodymark_mesh::{DVec3, Mesh};
+use rayon::prelude::*;
 use std::collections::HashMap;
 
 /// How to draw a picture. Sizes are per view; the picture is the views side by side, with
@@ -312,68 +313,74 @@ impl Renderer {
         let ss = opts.supersample as usize;
         let (sw, sh) = (opts.width as usize * ss, opts.height as usize * ss);
         let origin = [0.5 * (area.x0 + area.x1), 0.5 * (area.y0 + area.y1)];
-        let mut panels = Vec::with_capacity(opts.views.len());
-        for (k, view) in opts.views.iter().enumerate() {
-            let (right, up, toward) = bases[k];
-            let [xmin, xmax, ymin, ymax] = extents[k];
-            let center = right * (0.5 * (xmin + xmax))
-                + up * (0.5 * (ymin + ymax))
-                + toward * bbox.center().dot(toward);
-            let camera = Camera {
-                right,
-                up,
-                toward,
-                center,
-                scale,
-                origin,
-            };
-            let screen: Vec<[f64; 3]> = mesh
-                .positions
-                .iter()
-                .map(|&p| {
-                    let q = camera.project(p);
-                    [q[0] * ss as f64, q[1] * ss as f64, q[2]]
-                })
-                .collect();
-            let g = rasterize(&screen, &mesh.faces, sw, sh);
-            let pass = Pass {
-                shading: &opts.shading,
-                right,
-                up,
-                toward,
-                ss,
-                background: opts.background,
-                outline: if opts.outline { 1.0 } else { 0.0 },
-                crease_depth: (0.04 * diag) as f32,
-                wireframe: opts.wireframe.then_some((opts.wire_color, 0.8)),
-            };
-            let mut base = shade(&g, &screen, &surface, &pass);
-            let half_w = 0.5 * (xmax - xmin) * scale;
-            let half_h = 0.5 * (ymax - ymin) * scale;
-            let body = Rect {
-                x0: origin[0] - half_w,
-                y0: origin[1] - half_h,
-                x1: origin[0] + half_w,
-                y1: origin[1] + half_h,
-            };
-            if opts.captions {
-                draw_caption(&mut base, view, &frame, text, caption_h, body);
-            }
-            panels.push(Panel {
-                view: *view,
-                camera,
-                base,
-                depth: g.depth,
-                ss,
-                body,
-                label_area: Rect {
-                    x0: 3.0,
-                    y0: caption_h.max(3.0),
-                    x1: w - 3.0,
-                    y1: h - 3.0,
-                },
-            });
-        }
+        // Views in parallel (each also parallel inside); the result is the same on any
+        // number of threads.
+        let panels: Vec<Panel> = opts
+            .views
+            .par_iter()
+            .enumerate()
+            .map(|(k, view)| {
+                let (right, up, toward) = bases[k];
+                let [xmin, xmax, ymin, ymax] = extents[k];
+                let center = right * (0.5 * (xmin + xmax))
+                    + up * (0.5 * (ymin + ymax))
+                    + toward * bbox.center().dot(toward);
+                let camera = Camera {
+                    right,
+                    up,
+                    toward,
+                    center,
+                    scale,
+                    origin,
+                };
+                let screen: Vec<[f64; 3]> = mesh
+                    .positions
+                    .iter()
+                    .map(|&p| {
+                        let q = camera.project(p);
+                        [q[0] * ss as f64, q[1] * ss as f64, q[2]]
+                    })
+                    .collect();
+                let g = rasterize(&screen, &mesh.faces, sw, sh);
+                let pass = Pass {
+                    shading: &opts.shading,
+                    right,
+                    up,
+                    toward,
+                    ss,
+                    background: opts.background,
+                    outline: if opts.outline { 1.0 } else { 0.0 },
+                    crease_depth: (0.04 * diag) as f32,
+                    wireframe: opts.wireframe.then_some((opts.wire_color, 0.8)),
+                };
+                let mut base = shade(&g, &surface, &pass);
+                let half_w = 0.5 * (xmax - xmin) * scale;
+                let half_h = 0.5 * (ymax - ymin) * scale;
+                let body = Rect {
+                    x0: origin[0] - half_w,
+                    y0: origin[1] - half_h,
+                    x1: origin[0] + half_w,
+                    y1: origin[1] + half_h,
+                };
+                if opts.captions {
+                    draw_caption(&mut base, view, &frame, text, caption_h, body);
+                }
+                Panel {
+                    view: *view,
+                    camera,
+                    base,
+                    depth: g.depth,
+                    ss,
+                    body,
+                    label_area: Rect {
+                        x0: 3.0,
+                        y0: caption_h.max(3.0),
+                        x1: w - 3.0,
+                        y1: h - 3.0,
+                    },
+                }
+            })
+            .collect();
         let title_height = match &opts.title {
             Some(t) if !t.is_empty() => (3.0 * text).round() as u32,
             _ => 0,

@@ -12,9 +12,10 @@
 //! $l_1$ and $v$, and $h = 0.75 + 0.25·n_y$ a hemispherical ambient (brighter from above).
 
 use crate::color::{heat_linear, to_linear, to_srgb, Linear};
-use crate::rasterizer::{GBuffer, TriangleSetup, NO_FACE};
+use crate::rasterizer::{GBuffer, NO_FACE};
 use crate::Image;
 use bodymark_mesh::DVec3;
+use rayon::prelude::*;
 
 /// Lighting parameters. Directions are in camera space: x to the picture's right, y up,
 /// z towards the viewer.
@@ -108,14 +109,9 @@ fn norm3(v: [f64; 3]) -> [f64; 3] {
     }
 }
 
-/// Shade a G-buffer (sample coordinates `screen`, `[x, y, depth]`) and downsample it to an
+/// Shade a G-buffer and downsample it to an
 /// `(width / ss) × (height / ss)` picture.
-pub(crate) fn shade(
-    g: &GBuffer,
-    screen: &[[f64; 3]],
-    surf: &Surface<'_>,
-    pass: &Pass<'_>,
-) -> Image {
+pub(crate) fn shade(g: &GBuffer, surf: &Surface<'_>, pass: &Pass<'_>) -> Image {
     let sh = pass.shading;
     let key = norm3(sh.light);
     let fill = norm3(FILL);
@@ -123,21 +119,15 @@ pub(crate) fn shade(
     let bg = to_linear(pass.background);
     let (w, h) = (g.width, g.height);
     let mut lin: Vec<Linear> = vec![bg; w * h];
-
-    for y in 0..h {
-        for x in 0..w {
+    lin.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, out) in row.iter_mut().enumerate() {
             let i = y * w + x;
             let f = g.face[i];
             if f == NO_FACE {
                 continue;
             }
             let tri = surf.faces[f as usize];
-            let p = [
-                screen[tri[0] as usize],
-                screen[tri[1] as usize],
-                screen[tri[2] as usize],
-            ];
-            let Some(t) = TriangleSetup::new(p) else {
+            let Some(t) = &g.setups[f as usize] else {
                 continue;
             };
             let (sx, sy) = (x as f64 + 0.5, y as f64 + 0.5);
@@ -232,27 +222,20 @@ pub(crate) fn shade(
                 0.0
             };
             let (d, add) = (diffuse as f32, (spec + rim) as f32);
-            lin[i] = [
+            *out = [
                 albedo[0] * d + add,
                 albedo[1] * d + add,
                 albedo[2] * d + add,
             ];
         }
-    }
+    });
 
     let radius = (pass.outline * pass.ss as f64).round() as isize;
     if radius > 0 {
         outline(g, &mut lin, radius, pass.crease_depth);
     }
     if let Some((color, width)) = pass.wireframe {
-        wireframe(
-            g,
-            screen,
-            surf.faces,
-            &mut lin,
-            color,
-            width * pass.ss as f64,
-        );
+        wireframe(g, &mut lin, color, width * pass.ss as f64);
     }
     downsample(&lin, w, h, pass.ss)
 }
@@ -262,104 +245,98 @@ pub(crate) fn shade(
 fn outline(g: &GBuffer, lin: &mut [Linear], radius: isize, crease: f32) {
     let (w, h) = (g.width as isize, g.height as isize);
     let ink = to_linear(OUTLINE);
-    let mut strength = vec![0.0f32; lin.len()];
-    for y in 0..h {
-        for x in 0..w {
-            let i = (y * w + x) as usize;
-            if g.face[i] == NO_FACE {
-                continue;
-            }
-            let d = g.depth[i];
-            let mut s = 0.0f32;
-            'search: for k in 1..=radius {
-                for (dx, dy) in [(k, 0), (-k, 0), (0, k), (0, -k)] {
-                    let (nx, ny) = (x + dx, y + dy);
-                    if nx < 0 || ny < 0 || nx >= w || ny >= h {
-                        continue;
+    lin.par_chunks_mut(g.width)
+        .enumerate()
+        .for_each(|(y, row)| {
+            let y = y as isize;
+            for (x, c) in row.iter_mut().enumerate() {
+                let x = x as isize;
+                let i = (y * w + x) as usize;
+                if g.face[i] == NO_FACE {
+                    continue;
+                }
+                let d = g.depth[i];
+                let mut s = 0.0f32;
+                'search: for k in 1..=radius {
+                    for (dx, dy) in [(k, 0), (-k, 0), (0, k), (0, -k)] {
+                        let (nx, ny) = (x + dx, y + dy);
+                        if nx < 0 || ny < 0 || nx >= w || ny >= h {
+                            continue;
+                        }
+                        let j = (ny * w + nx) as usize;
+                        if g.face[j] == NO_FACE {
+                            s = 1.0;
+                            break 'search;
+                        }
+                        if g.depth[j] - d > crease {
+                            s = s.max(0.75);
+                        }
                     }
-                    let j = (ny * w + nx) as usize;
-                    if g.face[j] == NO_FACE {
-                        s = 1.0;
-                        break 'search;
-                    }
-                    if g.depth[j] - d > crease {
-                        s = s.max(0.75);
+                }
+                if s > 0.0 {
+                    let a = 0.85 * s;
+                    for k in 0..3 {
+                        c[k] += (ink[k] - c[k]) * a;
                     }
                 }
             }
-            strength[i] = s;
-        }
-    }
-    for (c, &s) in lin.iter_mut().zip(&strength) {
-        if s > 0.0 {
-            let a = 0.85 * s;
-            for k in 0..3 {
-                c[k] += (ink[k] - c[k]) * a;
-            }
-        }
-    }
+        });
 }
 
 /// Blend `color` over samples closer than `width / 2` sample pixels to an edge of their face.
-fn wireframe(
-    g: &GBuffer,
-    screen: &[[f64; 3]],
-    faces: &[[u32; 3]],
-    lin: &mut [Linear],
-    color: [u8; 3],
-    width: f64,
-) {
+fn wireframe(g: &GBuffer, lin: &mut [Linear], color: [u8; 3], width: f64) {
     let ink = to_linear(color);
     let half = 0.5 * width.max(0.5);
-    for y in 0..g.height {
-        for x in 0..g.width {
-            let i = y * g.width + x;
-            let f = g.face[i];
-            if f == NO_FACE {
-                continue;
-            }
-            let tri = faces[f as usize];
-            let p = [
-                screen[tri[0] as usize],
-                screen[tri[1] as usize],
-                screen[tri[2] as usize],
-            ];
-            let Some(t) = TriangleSetup::new(p) else {
-                continue;
-            };
-            let b = t.bary(x as f64 + 0.5, y as f64 + 0.5);
-            let d = (0..3)
-                .map(|k| t.edge_distance(k, b[k]))
-                .fold(f64::INFINITY, f64::min);
-            if d < half {
-                let a = 0.45 * (1.0 - (d / half) as f32 * 0.5);
-                for k in 0..3 {
-                    lin[i][k] += (ink[k] - lin[i][k]) * a;
+    lin.par_chunks_mut(g.width)
+        .enumerate()
+        .for_each(|(y, row)| {
+            for (x, c) in row.iter_mut().enumerate() {
+                let f = g.face[y * g.width + x];
+                if f == NO_FACE {
+                    continue;
+                }
+                let Some(t) = &g.setups[f as usize] else {
+                    continue;
+                };
+                let b = t.bary(x as f64 + 0.5, y as f64 + 0.5);
+                let d = (0..3)
+                    .map(|k| t.edge_distance(k, b[k]))
+                    .fold(f64::INFINITY, f64::min);
+                if d < half {
+                    let a = 0.45 * (1.0 - (d / half) as f32 * 0.5);
+                    for k in 0..3 {
+                        c[k] += (ink[k] - c[k]) * a;
+                    }
                 }
             }
-        }
-    }
+        });
 }
 
 /// Box-filter `ss × ss` blocks (in linear light) into an sRGB picture.
 fn downsample(lin: &[Linear], w: usize, h: usize, ss: usize) -> Image {
     let (ow, oh) = (w / ss, h / ss);
-    let mut out = Image::new(ow as u32, oh as u32, [0, 0, 0]);
     let norm = 1.0 / (ss * ss) as f32;
-    for oy in 0..oh {
-        for ox in 0..ow {
-            let mut acc = [0.0f32; 3];
-            for sy in 0..ss {
-                let row = (oy * ss + sy) * w + ox * ss;
-                for c in &lin[row..row + ss] {
-                    acc[0] += c[0];
-                    acc[1] += c[1];
-                    acc[2] += c[2];
+    let mut rgb = vec![0u8; 3 * ow * oh];
+    rgb.par_chunks_mut(3 * ow)
+        .enumerate()
+        .for_each(|(oy, out)| {
+            for ox in 0..ow {
+                let mut acc = [0.0f32; 3];
+                for sy in 0..ss {
+                    let row = (oy * ss + sy) * w + ox * ss;
+                    for c in &lin[row..row + ss] {
+                        acc[0] += c[0];
+                        acc[1] += c[1];
+                        acc[2] += c[2];
+                    }
                 }
+                let px = to_srgb([acc[0] * norm, acc[1] * norm, acc[2] * norm]);
+                out[3 * ox..3 * ox + 3].copy_from_slice(&px);
             }
-            let px = to_srgb([acc[0] * norm, acc[1] * norm, acc[2] * norm]);
-            out.set_pixel(ox as i64, oy as i64, px);
-        }
+        });
+    Image {
+        width: ow as u32,
+        height: oh as u32,
+        rgb,
     }
-    out
 }
