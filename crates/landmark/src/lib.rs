@@ -12,6 +12,7 @@ pub mod baselines;
 pub mod boost;
 mod error;
 pub mod model;
+pub mod phds;
 pub mod registry;
 mod types;
 

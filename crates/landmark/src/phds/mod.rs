@@ -1,0 +1,610 @@
+//! `phds`: the landmarker of paper 000 (Luo et al., "Automatic location and semantic labeling
+//! of landmarks on 3D human body models").
+//!
+//! Pipeline (paper §3): the input is repaired and resampled to a 2048-vertex working mesh; its
+//! 14 body segments (left and right told apart) give a body frame and the part heat diffusion
+//! signature (PHDS, Eq. 1–3); with the other descriptors of Table 1 they form one feature
+//! vector per vertex. One AdaBoost.R2 regressor per landmark (Drucker 1997) predicts the
+//! truncated geodesic Gaussian field of Eq. 4 on the vertices of the segments where that
+//! landmark can be; the landmark is the vertex of maximal prediction, refined to a surface
+//! point (the prediction-weighted centroid of its one-ring) and mapped back onto the input
+//! surface.
+//!
+//! * [`part_heat_diffusion`] – PHDS ([`PhdsSolver`]).
+//! * [`label_field`] – Eq. 4 ([`label_field::label_field`]).
+//! * [`features`] – the feature vector ([`FeatureSettings`], [`vertex_features`]).
+//! * [`Phds`] – the trained landmarker: [`Phds::fit`], [`Landmarker::predict`],
+//!   [`Phds::predict_with_parts`].
+
+// `!(x > 0.0)` is used on purpose: unlike `x <= 0.0` it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod features;
+pub mod label_field;
+pub mod part_frame;
+pub mod part_heat_diffusion;
+mod prepare;
+mod settings;
+pub mod working_mesh;
+
+pub use features::{vertex_features, Block, FeatureSettings, VertexFeatures};
+pub use label_field::LabelOptions;
+pub use part_heat_diffusion::{HeatWeight, PhdsOptions, PhdsSolver};
+pub use prepare::{parts14_of, transfer_labels, PreparedSample};
+pub use settings::{PartSource, PhdsSettings};
+
+use crate::boost::{AdaBoostOptions, AdaBoostR2, BinnedDataset, DenseMatrix};
+use crate::model::{decode_payload, encode_payload};
+use crate::{
+    Detection, Error, Landmarker, ModelFile, Prediction, Result, StageTime, TrainOptions,
+    TrainingSummary,
+};
+use bodymark_data::catalog::{self, PARTS14};
+use bodymark_data::dataset::Dataset;
+use bodymark_mesh::Mesh;
+use rand::seq::index::sample as sample_indices;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+use working_mesh::{BackMap, WorkingMesh};
+
+/// The method name.
+pub const METHOD: &str = "phds";
+/// Version of the payload this build writes and reads.
+pub const METHOD_VERSION: u32 = 1;
+
+/// The regressor of one landmark.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LandmarkRegressor {
+    /// Catalog name.
+    pub name: String,
+    /// The `parts14` segments whose vertices are candidates.
+    pub parts: Vec<u8>,
+    /// The AdaBoost.R2 ensemble.
+    pub booster: AdaBoostR2,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Payload {
+    settings: PhdsSettings,
+    training: TrainingSummary,
+    regressors: Vec<LandmarkRegressor>,
+}
+
+/// A trained `phds` landmarker.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Phds {
+    /// The settings it was trained with.
+    pub settings: PhdsSettings,
+    /// What it was trained on.
+    pub training: TrainingSummary,
+    /// One regressor per landmark, in catalog order.
+    pub regressors: Vec<LandmarkRegressor>,
+}
+
+/// Train `phds` on a dataset (the registry's `train`). `--set` keys: see [`PhdsSettings`].
+///
+/// # Errors
+/// As [`Phds::fit`].
+pub fn train(ds: &Dataset, opts: &TrainOptions) -> Result<Box<dyn Landmarker>> {
+    let settings = PhdsSettings::from_overrides(&opts.settings)?;
+    Ok(Box::new(Phds::fit(
+        ds,
+        &opts.landmarks,
+        &settings,
+        opts.seed,
+        opts.progress,
+    )?))
+}
+
+/// Load a `phds` model file (the registry's `load`).
+///
+/// # Errors
+/// As [`Phds::from_model`].
+pub fn load(model: &ModelFile) -> Result<Box<dyn Landmarker>> {
+    Ok(Box::new(Phds::from_model(model)?))
+}
+
+fn progress_bar(show: bool, len: usize, what: &str) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = indicatif::ProgressBar::new(len as u64);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg:>12} [{bar:40}] {pos}/{len} {elapsed_precise}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    pb.set_message(what.to_string());
+    pb
+}
+
+/// A per-landmark, per-sample seed (SplitMix64 finaliser).
+fn mix(seed: u64, a: u64, b: u64) -> u64 {
+    let mut z = seed
+        .wrapping_add(a.wrapping_mul(0x9E37_79B9_7F4A_7C15))
+        .wrapping_add(b.wrapping_mul(0xD1B5_4A32_D192_ED03));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+impl Phds {
+    /// Train on every sample of `ds` that has ground-truth landmarks (and, with
+    /// [`PartSource::Truth`], parts): features per body in parallel, then one AdaBoost.R2 per
+    /// landmark in parallel. Deterministic for a seed whatever the thread count.
+    ///
+    /// # Errors
+    /// [`Error::Training`] when no sample is usable or a landmark never occurs; reading and
+    /// feature errors naming the sample.
+    pub fn fit(
+        ds: &Dataset,
+        landmarks: &[&'static str],
+        settings: &PhdsSettings,
+        seed: u64,
+        progress: bool,
+    ) -> Result<Phds> {
+        use rayon::prelude::*;
+        let start = Instant::now();
+        if landmarks.is_empty() {
+            return Err(Error::Training("no landmarks to learn".into()));
+        }
+        if settings.train_parts == PartSource::Predicted {
+            return Err(Error::Unsupported {
+                method: METHOD.into(),
+                what: "train_parts=predicted in this build (no segmenter yet); use truth".into(),
+            });
+        }
+        let usable: Vec<usize> = (0..ds.samples.len())
+            .filter(|&i| {
+                ds.samples[i].landmarks_path.is_some() && ds.samples[i].parts_path.is_some()
+            })
+            .collect();
+        if usable.is_empty() {
+            return Err(Error::Training(format!(
+                "{}: no sample has both ground-truth landmarks (.landmarks.json) and parts \
+                 (.parts.json); make training data with `bodymark synth`",
+                ds.root.display()
+            )));
+        }
+        let pb = progress_bar(progress, usable.len(), "descriptors");
+        let prepared: Vec<PreparedSample> = usable
+            .par_iter()
+            .map(|&i| {
+                let s = &ds.samples[i];
+                let r = PreparedSample::from_sample(s, landmarks, settings)
+                    .map_err(|e| Error::Training(format!("{}: {e}", s.mesh_path.display())));
+                pb.inc(1);
+                r
+            })
+            .collect::<Result<_>>()?;
+        pb.finish_and_clear();
+        log::info!(
+            "phds: descriptors of {} bodies in {:.1} s",
+            prepared.len(),
+            start.elapsed().as_secs_f64()
+        );
+
+        // One feature matrix for every body, binned once.
+        let dims = settings.features.dims();
+        let offsets: Vec<usize> = prepared
+            .iter()
+            .scan(0usize, |acc, p| {
+                let o = *acc;
+                *acc += p.features.matrix.rows();
+                Some(o)
+            })
+            .collect();
+        let total_rows: usize = prepared.iter().map(|p| p.features.matrix.rows()).sum();
+        let mut all = Vec::with_capacity(total_rows * dims);
+        for p in &prepared {
+            all.extend_from_slice(p.features.matrix.as_slice());
+        }
+        let all = DenseMatrix::new(all, total_rows, dims)?;
+        let binned = BinnedDataset::new(&all, settings.boost.max_bins, 200_000);
+        drop(all);
+
+        let pb = progress_bar(progress, landmarks.len(), "regressors");
+        let regressors: Vec<LandmarkRegressor> = landmarks
+            .par_iter()
+            .enumerate()
+            .map(|(li, &name)| {
+                let r = Self::fit_landmark(li, name, &prepared, &offsets, &binned, settings, seed);
+                pb.inc(1);
+                r
+            })
+            .collect::<Result<_>>()?;
+        pb.finish_and_clear();
+
+        let subjects: std::collections::BTreeSet<&str> = usable
+            .iter()
+            .map(|&i| ds.samples[i].subject.as_str())
+            .collect();
+        let training = TrainingSummary {
+            dataset: ds.name(),
+            samples: prepared.len(),
+            subjects: subjects.len(),
+            seed,
+            seconds: start.elapsed().as_secs_f64(),
+        };
+        log::info!("phds: trained in {:.1} s", training.seconds);
+        Ok(Phds {
+            settings: settings.clone(),
+            training,
+            regressors,
+        })
+    }
+
+    fn fit_landmark(
+        li: usize,
+        name: &'static str,
+        prepared: &[PreparedSample],
+        offsets: &[usize],
+        binned: &BinnedDataset,
+        settings: &PhdsSettings,
+        seed: u64,
+    ) -> Result<LandmarkRegressor> {
+        // Candidate segments: those holding a share of the label mass.
+        let mut mass = [0.0f64; 14];
+        for p in prepared {
+            if let Some(y) = &p.labels[li] {
+                for (v, &g) in y.iter().enumerate() {
+                    if g > 0.0 && (0..14).contains(&p.parts[v]) {
+                        mass[p.parts[v] as usize] += g as f64;
+                    }
+                }
+            }
+        }
+        let total: f64 = mass.iter().sum();
+        if !(total > 0.0) {
+            return Err(Error::Training(format!(
+                "landmark '{name}' has no labelled vertex on any training body (is it in the \
+                 ground truth?)"
+            )));
+        }
+        let best = (0..14)
+            .max_by(|&a, &b| mass[a].total_cmp(&mass[b]))
+            .unwrap_or(0);
+        let parts: Vec<u8> = (0..14)
+            .filter(|&k| k == best || mass[k] >= settings.candidate_share * total)
+            .map(|k| k as u8)
+            .collect();
+        let mut allowed = [false; 14];
+        parts.iter().for_each(|&k| allowed[k as usize] = true);
+
+        let mut rows = Vec::new();
+        let mut y = Vec::new();
+        for (si, p) in prepared.iter().enumerate() {
+            let Some(lab) = &p.labels[li] else { continue };
+            let mut negatives = Vec::new();
+            for (v, &g) in lab.iter().enumerate() {
+                let part = p.parts[v];
+                if !(0..14).contains(&part) || !allowed[part as usize] {
+                    continue;
+                }
+                if g > 0.0 {
+                    rows.push((offsets[si] + v) as u32);
+                    y.push(g);
+                } else {
+                    negatives.push((offsets[si] + v) as u32);
+                }
+            }
+            let k = settings.negatives_per_sample.min(negatives.len());
+            let mut rng = ChaCha8Rng::seed_from_u64(mix(seed, li as u64, si as u64));
+            let mut pick = sample_indices(&mut rng, negatives.len(), k).into_vec();
+            pick.sort_unstable();
+            for j in pick {
+                rows.push(negatives[j]);
+                y.push(0.0);
+            }
+        }
+        let opts = AdaBoostOptions {
+            seed: mix(seed, li as u64, u64::MAX),
+            ..settings.boost.clone()
+        };
+        let booster = AdaBoostR2::fit_rows(binned, &rows, &y, None, &opts)?;
+        Ok(LandmarkRegressor {
+            name: name.to_string(),
+            parts,
+            booster,
+        })
+    }
+
+    /// Decode a model file.
+    ///
+    /// # Errors
+    /// [`Error::Model`] for another method, a newer version, a corrupt payload or unknown
+    /// landmark names.
+    pub fn from_model(model: &ModelFile) -> Result<Phds> {
+        model.expect_method(METHOD, METHOD_VERSION)?;
+        let p: Payload = decode_payload(&model.payload)?;
+        for r in &p.regressors {
+            if catalog::landmark(&r.name).is_none() {
+                return Err(Error::Model {
+                    path: "<model>".into(),
+                    message: format!("unknown landmark '{}' in the model", r.name),
+                });
+            }
+        }
+        Ok(Phds {
+            settings: p.settings,
+            training: p.training,
+            regressors: p.regressors,
+        })
+    }
+
+    /// Per-descriptor importance of each landmark's regressor: the share of the weighted split
+    /// gains that fall on each block (paper 000, Fig. 10). Rows follow [`Phds::regressors`].
+    pub fn block_importance(&self) -> Vec<(String, Vec<(Block, f64)>)> {
+        let cols = self.settings.features.column_blocks();
+        self.regressors
+            .iter()
+            .map(|r| {
+                let total: f64 = r.booster.feature_gains.iter().sum();
+                let per: Vec<(Block, f64)> = self
+                    .settings
+                    .features
+                    .blocks
+                    .iter()
+                    .map(|&b| {
+                        let g: f64 = r
+                            .booster
+                            .feature_gains
+                            .iter()
+                            .zip(&cols)
+                            .filter(|(_, &c)| c == b)
+                            .map(|(g, _)| *g)
+                            .sum();
+                        (b, if total > 0.0 { g / total } else { 0.0 })
+                    })
+                    .collect();
+                (r.name.clone(), per)
+            })
+            .collect()
+    }
+
+    /// Find the landmarks on `input` given the `parts14` label of each input vertex (from a
+    /// segmenter, or the ground truth for oracle experiments).
+    ///
+    /// # Errors
+    /// [`Error::Input`] for empty or tiny meshes, or segments from which no body frame can be
+    /// made.
+    pub fn predict_with_parts(&self, input: &Mesh, parts_input: &[i32]) -> Result<Prediction> {
+        let mut timings = Vec::new();
+        let mut t = Instant::now();
+        let mut lap = |stage: &str, timings: &mut Vec<StageTime>| {
+            timings.push(StageTime {
+                stage: stage.to_string(),
+                seconds: t.elapsed().as_secs_f64(),
+            });
+            t = Instant::now();
+        };
+        if parts_input.len() != input.vertex_count() {
+            return Err(Error::Input(format!(
+                "{} part labels for a mesh of {} vertices",
+                parts_input.len(),
+                input.vertex_count()
+            )));
+        }
+        let working = WorkingMesh::new(input, self.settings.working_vertices)?;
+        lap("resample", &mut timings);
+        let parts = transfer_labels(input, parts_input, &working.mesh);
+        lap("segment", &mut timings);
+        let mut pred = self.predict_working(input, &working, &parts, &mut timings)?;
+        pred.timings = timings;
+        Ok(pred)
+    }
+
+    /// The shared second half of prediction: descriptors, regression and placement on a
+    /// working mesh whose vertices carry `parts`.
+    fn predict_working(
+        &self,
+        input: &Mesh,
+        working: &WorkingMesh,
+        parts: &[i32],
+        timings: &mut Vec<StageTime>,
+    ) -> Result<Prediction> {
+        let mut t = Instant::now();
+        let mut lap = |stage: &str, timings: &mut Vec<StageTime>| {
+            timings.push(StageTime {
+                stage: stage.to_string(),
+                seconds: t.elapsed().as_secs_f64(),
+            });
+            t = Instant::now();
+        };
+        let mesh = &working.mesh;
+        let n = mesh.vertex_count();
+        let mut warnings = Vec::new();
+        if working.dropped_area_fraction > 0.02 {
+            warnings.push(format!(
+                "{:.1}% of the surface was in small disconnected pieces and was ignored",
+                100.0 * working.dropped_area_fraction
+            ));
+        }
+        let features = vertex_features(mesh, parts, &self.settings.features)?;
+        lap("descriptors", timings);
+
+        let scores: Vec<Vec<(u32, f32)>> = {
+            use rayon::prelude::*;
+            self.regressors
+                .par_iter()
+                .map(|r| {
+                    let mut allowed = [false; 14];
+                    r.parts.iter().for_each(|&k| allowed[k as usize] = true);
+                    let mut preds = Vec::new();
+                    let mut scratch = Vec::new();
+                    (0..n)
+                        .filter(|&v| (0..14).contains(&parts[v]) && allowed[parts[v] as usize])
+                        .map(|v| {
+                            let p = r.booster.predict_row_with(
+                                features.matrix.row(v),
+                                &mut preds,
+                                &mut scratch,
+                            );
+                            (v as u32, p as f32)
+                        })
+                        .collect()
+                })
+                .collect()
+        };
+        lap("regress", timings);
+
+        let neighbours = vertex_neighbours(mesh);
+        let diameter = approximate_diameter(mesh);
+        let back = BackMap::new(input);
+        let far = 3.0 * self.settings.labels.tau * diameter;
+        let mut landmarks = Vec::new();
+        let mut missing_parts = Vec::new();
+        for (r, cand) in self.regressors.iter().zip(&scores) {
+            let name = catalog::landmark(&r.name)
+                .map(|d| d.name)
+                .unwrap_or("unknown");
+            let Some(&(best, pmax)) = cand
+                .iter()
+                .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+            else {
+                missing_parts.push(name);
+                continue;
+            };
+            let xb = mesh.positions[best as usize];
+            // Runner-up far from the maximum.
+            let pfar = cand
+                .iter()
+                .filter(|(v, _)| (mesh.positions[*v as usize] - xb).length() > far)
+                .map(|c| c.1)
+                .fold(0.0f32, f32::max);
+            let pm = pmax.max(0.0) as f64;
+            let margin = if pm > 0.0 {
+                (1.0 - pfar.max(0.0) as f64 / pm).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let confidence = (pm.min(1.0) * margin).clamp(0.0, 1.0);
+            // Refine: prediction-weighted centroid of the one-ring around the maximum.
+            let lookup: std::collections::HashMap<u32, f32> = neighbours[best as usize]
+                .iter()
+                .filter_map(|u| cand.iter().find(|c| c.0 == *u).copied())
+                .collect();
+            let mut acc = xb * pm.max(1e-12);
+            let mut wsum = pm.max(1e-12);
+            for (&u, &p) in &lookup {
+                let w = (p as f64 - 0.5 * pm).max(0.0);
+                acc += mesh.positions[u as usize] * w;
+                wsum += w;
+            }
+            let x = acc / wsum;
+            let Some(point) = back.project(x) else {
+                continue;
+            };
+            landmarks.push(Detection {
+                name,
+                point,
+                position: input.point_at(&point),
+                vertex: input.nearest_corner(&point),
+                confidence,
+            });
+        }
+        if !missing_parts.is_empty() {
+            warnings.push(format!(
+                "no vertex in the segments of {} (segment missing?)",
+                missing_parts.join(", ")
+            ));
+        }
+        let low = landmarks.iter().filter(|d| d.confidence < 0.3).count();
+        if !landmarks.is_empty() && low * 2 > landmarks.len() {
+            warnings.push(format!(
+                "{low} of {} landmarks have low confidence: is this a complete human body?",
+                landmarks.len()
+            ));
+        }
+        lap("place", timings);
+        Ok(Prediction {
+            landmarks,
+            warnings,
+            timings: Vec::new(),
+        })
+    }
+}
+
+/// The one-ring of every vertex.
+fn vertex_neighbours(mesh: &Mesh) -> Vec<Vec<u32>> {
+    let mut nb = vec![Vec::new(); mesh.vertex_count()];
+    for &[a, b, c] in &mesh.faces {
+        for (x, y) in [(a, b), (b, c), (c, a)] {
+            nb[x as usize].push(y);
+            nb[y as usize].push(x);
+        }
+    }
+    for l in &mut nb {
+        l.sort_unstable();
+        l.dedup();
+    }
+    nb
+}
+
+/// Geodesic diameter estimate: two Dijkstra sweeps on the edge graph.
+fn approximate_diameter(mesh: &Mesh) -> f64 {
+    use bodymark_spectral::geodesic::dijkstra;
+    let far = |d: &[f64]| {
+        d.iter()
+            .enumerate()
+            .filter(|(_, v)| v.is_finite())
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map(|(i, v)| (i as u32, *v))
+            .unwrap_or((0, 0.0))
+    };
+    let (a, _) = far(&dijkstra(mesh, &[0]));
+    far(&dijkstra(mesh, &[a])).1
+}
+
+impl Landmarker for Phds {
+    fn method(&self) -> &'static str {
+        METHOD
+    }
+
+    fn landmarks(&self) -> Vec<&'static str> {
+        self.regressors
+            .iter()
+            .filter_map(|r| catalog::landmark(&r.name).map(|d| d.name))
+            .collect()
+    }
+
+    fn predict(&self, mesh: &Mesh) -> Result<Prediction> {
+        match &mesh.labels {
+            Some(labels)
+                if labels
+                    .iter()
+                    .any(|&l| (0..PARTS14.len() as i32).contains(&l)) =>
+            {
+                self.predict_with_parts(mesh, labels)
+            }
+            _ => Err(Error::Input(
+                "phds needs the 14 body segments of the mesh; this build has no segmenter yet, \
+                 so give them as per-vertex parts14 labels"
+                    .into(),
+            )),
+        }
+    }
+
+    fn to_model(&self) -> Result<ModelFile> {
+        let payload = encode_payload(&Payload {
+            settings: self.settings.clone(),
+            training: self.training.clone(),
+            regressors: self.regressors.clone(),
+        })?;
+        let names: Vec<&str> = self.regressors.iter().map(|r| r.name.as_str()).collect();
+        let settings = serde_json::to_value(&self.settings)
+            .map_err(|e| Error::Other(format!("encoding settings: {e}")))?;
+        Ok(ModelFile::new(
+            METHOD,
+            METHOD_VERSION,
+            &names,
+            self.training.clone(),
+            settings,
+            payload,
+        ))
+    }
+}
