@@ -403,7 +403,7 @@ pub fn guess_units(mesh: &Mesh, up: DVec3) -> UnitsGuess {
         units,
         confidence: best / total,
         height,
-        reason: format!("height {height:.4} reads as a stature of {h_m:.2} m in {units}"),
+        reason: format!("a height of {height:.4} {units} is a plausible stature ({h_m:.2} m)"),
     }
 }
 

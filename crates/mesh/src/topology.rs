@@ -403,6 +403,33 @@ impl Topology {
                 length += len(cur, nxt);
                 cur = nxt;
             }
+            if !closed {
+                // An open chain: extend it backwards from its first vertex too.
+                let mut head = first;
+                let mut before = Vec::new();
+                loop {
+                    let cands = &inc[off[head as usize] as usize..off[head as usize + 1] as usize];
+                    let prev = cands
+                        .iter()
+                        .copied()
+                        .find(|&i| !used[i as usize] && out[i as usize].1 == head)
+                        .or_else(|| cands.iter().copied().find(|&i| !used[i as usize]));
+                    let Some(i) = prev else { break };
+                    used[i as usize] = true;
+                    let (a, b, _) = out[i as usize];
+                    let p = if b == head { a } else { b };
+                    length += len(p, head);
+                    if p == cur {
+                        closed = true; // the backward walk met the forward end
+                        break;
+                    }
+                    before.push(p);
+                    head = p;
+                }
+                before.reverse();
+                before.extend(vertices);
+                vertices = before;
+            }
             self.boundary_loops.push(BoundaryLoop {
                 vertices,
                 length,
@@ -754,5 +781,34 @@ mod tests {
             .map(|l| l.vertices.len() - usize::from(!l.closed))
             .sum();
         assert_eq!(in_loops, s.boundary_edges);
+    }
+
+    #[test]
+    fn a_fin_gives_one_open_chain_whatever_the_edge_order() {
+        // Closed tetrahedron plus a fin on edge (1, 2): the fin's two free edges form one
+        // open chain 2 → tip → 1 (or reversed), not two.
+        for fin in [[1, 2, 4], [2, 1, 4]] {
+            let mut faces = vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+            faces.push(fin);
+            let m = Mesh::new(
+                vec![
+                    DVec3::ZERO,
+                    DVec3::X,
+                    DVec3::Y,
+                    DVec3::Z,
+                    DVec3::new(1.0, 1.0, -1.0),
+                ],
+                faces,
+            )
+            .unwrap();
+            let t = Topology::new(&m);
+            assert_eq!(t.boundary_loops().len(), 1, "{:?}", t.boundary_loops());
+            let l = &t.boundary_loops()[0];
+            assert!(!l.closed);
+            assert_eq!(l.vertices.len(), 3);
+            assert_eq!(l.vertices[1], 4);
+            let expect = m.positions[4].distance(DVec3::X) + m.positions[4].distance(DVec3::Y);
+            assert!((l.length - expect).abs() < 1e-12);
+        }
     }
 }
