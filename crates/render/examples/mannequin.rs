@@ -2,8 +2,8 @@
 //!
 //! `cargo run --release -p bodymark-render --example mannequin -- OUT_DIR` writes
 //! `render_mannequin.png` (a mannequin of ellipsoids in three views with part colours and
-//! labelled landmarks, plus a shifted "prediction" set with error lines) and
-//! `render_heatmap.png` (a scalar on a torus with a colour bar).
+//! labelled landmarks) and `render_errors.png` (the same landmarks as ground truth against a
+//! shifted "prediction", with error lines).
 
 use bodymark_data::catalog::PARTS17;
 use bodymark_mesh::{shapes, DQuat, DVec3, Mesh};
@@ -159,6 +159,17 @@ fn snap(m: &Mesh, labels: &[i32], part: &str, target: DVec3) -> DVec3 {
         .expect("vertices")
 }
 
+/// The vertex nearest to `target` (any part).
+fn nearest_vertex(m: &Mesh, target: DVec3) -> DVec3 {
+    *m.positions
+        .iter()
+        .min_by(|a, b| {
+            a.distance_squared(target)
+                .total_cmp(&b.distance_squared(target))
+        })
+        .expect("vertices")
+}
+
 fn landmarks(m: &Mesh, labels: &[i32]) -> Vec<Marker> {
     let v = DVec3::new;
     let at =
@@ -232,9 +243,9 @@ fn main() {
         .collect();
     for (i, m) in truth.iter().enumerate() {
         let k = i as f64;
-        let off = DVec3::new((k * 1.7).sin(), (k * 2.3).cos() * 0.3, (k * 0.9).cos()) * 0.025;
+        let off = DVec3::new((k * 1.7).sin(), (k * 2.3).cos() * 0.3, (k * 0.9).cos()) * 0.05;
         both.push(Marker {
-            position: m.position + off,
+            position: nearest_vertex(&mesh, m.position + off),
             ..m.clone()
         });
     }
@@ -249,23 +260,4 @@ fn main() {
     };
     let img = render(&mesh, &Coloring::default(), &both, &opts2).expect("render");
     img.save_png(out.join("render_errors.png")).expect("write");
-
-    let torus = shapes::torus(1.0, 0.4, 160, 64);
-    let values: Vec<f64> = torus.positions.iter().map(|p| p.z + 0.5 * p.x).collect();
-    let opts3 = RenderOptions {
-        width: 480,
-        height: 400,
-        views: vec![View::Front, View::Yaw(45.0), View::Top],
-        up: Some(DVec3::Z),
-        front: Some(DVec3::NEG_Y),
-        title: Some("a scalar on a torus".into()),
-        ..Default::default()
-    };
-    let coloring = Coloring::Scalar {
-        values,
-        range: None,
-        label: "z + x/2 (m)".into(),
-    };
-    let img = render(&torus, &coloring, &[], &opts3).expect("render");
-    img.save_png(out.join("render_heatmap.png")).expect("write");
 }

@@ -84,20 +84,23 @@ pub(crate) fn legend(
                 cur.x = pad;
                 cur.y += row;
             }
-            let title = format!("{}:", g.title);
-            let tw = text_width(&title, size);
-            if let Some(im) = img.as_mut() {
-                draw_text(
-                    im,
-                    cur.x,
-                    cur.y + 0.5 * (row - size),
-                    &title,
-                    size,
-                    TITLE_INK,
-                    None,
-                );
-            }
-            let indent = pad + tw + spacing * 0.6;
+            let indent = if g.title.is_empty() {
+                pad
+            } else {
+                let title = format!("{}:", g.title);
+                if let Some(im) = img.as_mut() {
+                    draw_text(
+                        im,
+                        cur.x,
+                        cur.y + 0.5 * (row - size),
+                        &title,
+                        size,
+                        TITLE_INK,
+                        None,
+                    );
+                }
+                pad + text_width(&title, size) + spacing * 0.6
+            };
             cur.x = indent;
             for it in &g.items {
                 let iw = match it {
@@ -106,7 +109,7 @@ pub(crate) fn legend(
                     }
                     Item::Note(t) => text_width(t, size),
                     Item::ColorBar { min, max } => {
-                        1.5 * gap
+                        3.0 * gap
                             + text_width(&format_value(*min), size)
                             + text_width(&format_value(*max), size)
                             + bar_width(w)
@@ -174,7 +177,7 @@ fn draw_item(
         Item::ColorBar { min, max } => {
             let mut cx = x;
             let lo = format_value(*min);
-            cx += draw_text(im, cx, ty, &lo, size, TEXT_INK, None) + 0.75 * gap;
+            cx += draw_text(im, cx, ty, &lo, size, TEXT_INK, None) + 1.5 * gap;
             let bw = bar_width(total);
             let (y0, y1) = (cy - 0.45 * size, cy + 0.45 * size);
             rect(
@@ -194,7 +197,7 @@ fn draw_item(
                     1.0,
                 );
             }
-            cx += bw + 0.75 * gap;
+            cx += bw + 1.5 * gap;
             draw_text(im, cx, ty, &format_value(*max), size, TEXT_INK, None);
         }
     }

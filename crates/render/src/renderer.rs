@@ -39,7 +39,8 @@ pub struct RenderOptions {
     pub title: Option<String>,
     /// Supersampling factor per axis, 1–4 (default 2, i.e. 2×2 samples per pixel).
     pub supersample: u32,
-    /// Lighting.
+    /// Lighting (with a [`Coloring::Scalar`] the specular and rim terms are toned down so
+    /// that highlights do not read as values).
     pub shading: Shading,
     /// Dark outline along the silhouette and where one part overlaps another (default true).
     pub outline: bool,
@@ -250,6 +251,12 @@ impl Renderer {
             _ => mesh.vertex_normals(),
         };
         let (albedo, coloring_legend) = coloring.resolve();
+        // Highlights change the perceived value of a heat map: tone them down there.
+        let mut shading = opts.shading;
+        if matches!(coloring, Coloring::Scalar { .. }) {
+            shading.specular *= 0.3;
+            shading.rim *= 0.5;
+        }
         let surface = Surface {
             faces: &mesh.faces,
             normals,
@@ -343,7 +350,7 @@ impl Renderer {
                     .collect();
                 let g = rasterize(&screen, &mesh.faces, sw, sh);
                 let pass = Pass {
-                    shading: &opts.shading,
+                    shading: &shading,
                     right,
                     up,
                     toward,
@@ -693,10 +700,12 @@ impl Renderer {
         }
         groups.extend(self.coloring_legend.iter().cloned());
         if self.opts.captions && !groups.is_empty() {
-            let last = groups.len() - 1;
-            groups[last].items.push(Item::Note(
-                "R/L: subject's right/left, A/P: front/back".into(),
-            ));
+            groups.push(Group {
+                title: String::new(),
+                items: vec![Item::Note(
+                    "R/L: subject's right/left, A/P: front/back (anterior/posterior)".into(),
+                )],
+            });
         }
         groups
     }
