@@ -504,8 +504,13 @@ impl Renderer {
         }
         if self.title_height > 0 {
             let mut bar = Image::new(row.width, self.title_height, self.opts.background);
-            let title = self.opts.title.as_deref().unwrap_or("");
             let size = 1.4 * self.text;
+            let title = fit_text(
+                self.opts.title.as_deref().unwrap_or(""),
+                size,
+                f64::from(row.width) - 8.0,
+            );
+            let title = title.as_str();
             let tw = text_width(title, size);
             let x = (0.5 * (f64::from(row.width) - tw)).max(4.0);
             draw_text(
@@ -642,7 +647,7 @@ impl Renderer {
                     img,
                     spot.rect.x0,
                     spot.rect.y0,
-                    &m.label,
+                    &fit_text(&m.label, self.text, spot.rect.width()),
                     self.text,
                     ink,
                     Some(self.opts.background),
@@ -711,12 +716,23 @@ impl Renderer {
     }
 }
 
+/// `text`, shortened with `..` when it is wider than `max_width` at `size`.
+fn fit_text(text: &str, size: f64, max_width: f64) -> String {
+    if text_width(text, size) <= max_width + 1e-9 {
+        return text.to_string();
+    }
+    let fits = ((max_width / (size * crate::font::ADVANCE)).floor() as usize).saturating_sub(2);
+    let mut out: String = text.chars().take(fits).collect();
+    out.push_str("..");
+    out
+}
+
 /// The caption centred above the view, flanked by the orientation letters over the body's
 /// left and right edges.
 fn draw_caption(img: &mut Image, view: &View, frame: &BodyFrame, text: f64, band: f64, body: Rect) {
     let w = f64::from(img.width);
     let y = 0.5 * (band - text) + 0.2 * text;
-    let cap = view.caption();
+    let cap = fit_text(&view.caption(), text * 1.1, w - 4.0 * text);
     let cw = text_width(&cap, text * 1.1);
     let cx = 0.5 * w;
     draw_text(
@@ -823,6 +839,14 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn long_text_is_shortened_to_fit() {
+        assert_eq!(fit_text("knee_l", 10.0, 100.0), "knee_l");
+        let s = fit_text("a_very_long_custom_landmark_name", 10.0, 100.0);
+        assert!(s.ends_with("..") && text_width(&s, 10.0) <= 100.0, "{s}");
+        assert_eq!(fit_text("abc", 10.0, 1.0), "..");
     }
 
     #[test]
