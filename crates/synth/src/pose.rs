@@ -217,7 +217,7 @@ pub const ROM: [RomLimit; 21] = [
     ("clavicle", [-15.0, 15.0], [-15.0, 15.0], [-10.0, 30.0]),
     ("shoulder01", [-15.0, 15.0], [-10.0, 10.0], [-10.0, 30.0]),
     ("upperarm01", [-50.0, 150.0], [-60.0, 60.0], [-45.0, 120.0]),
-    ("upperarm02", [0.0, 0.0], [-70.0, 70.0], [0.0, 0.0]),
+    ("upperarm02", [0.0, 0.0], [-90.0, 90.0], [0.0, 0.0]),
     ("lowerarm01", [-40.0, 105.0], [-5.0, 5.0], [-5.0, 5.0]),
     ("lowerarm02", [0.0, 0.0], [-80.0, 80.0], [0.0, 0.0]),
     ("wrist", [-70.0, 80.0], [-10.0, 10.0], [-25.0, 30.0]),
@@ -384,29 +384,27 @@ pub fn sample_pose<R: Rng>(rng: &mut R, family: PoseFamily) -> Pose {
             }
         }
         PoseFamily::ArmsCrossed => {
-            let hi = left_first;
+            // humeral internal rotation (+Y on upperarm02.L) brings the forearms across the
+            // body; the first arm lies a little further out so the forearms do not cross
+            let outer = left_first;
             for left in [true, false] {
-                let up = if left == hi { 6.0 } else { 0.0 };
+                let o = if left == outer { 1.0 } else { 0.0 };
                 p.side(
                     "upperarm01",
                     left,
-                    [g.n(38.0 + up, 4.0), g.n(-25.0, 6.0), g.n(-28.0, 3.0)],
+                    [g.n(32.0 + 8.0 * o, 3.0), 0.0, g.n(-40.0, 3.0)],
                 );
-                p.side("upperarm02", left, [0.0, g.n(-30.0, 8.0), 0.0]);
-                p.side("lowerarm01", left, [g.n(88.0 + up, 5.0), 0.0, 0.0]);
+                p.side("upperarm02", left, [0.0, g.n(75.0 - 5.0 * o, 4.0), 0.0]);
+                p.side("lowerarm01", left, [g.n(50.0 + 4.0 * o, 4.0), 0.0, 0.0]);
                 p.side("wrist", left, [g.n(0.0, 8.0), 0.0, g.n(0.0, 8.0)]);
             }
         }
         PoseFamily::HandsOnHips => {
             for left in [true, false] {
-                p.side(
-                    "upperarm01",
-                    left,
-                    [g.n(-12.0, 4.0), g.n(10.0, 8.0), g.n(-10.0, 4.0)],
-                );
-                p.side("upperarm02", left, [0.0, g.n(-30.0, 8.0), 0.0]);
-                p.side("lowerarm01", left, [g.n(60.0, 6.0), 0.0, 0.0]);
-                p.side("wrist", left, [g.n(-20.0, 8.0), 0.0, 0.0]);
+                p.side("upperarm01", left, [g.n(-20.0, 4.0), 0.0, g.n(10.0, 4.0)]);
+                p.side("upperarm02", left, [0.0, g.n(70.0, 5.0), 0.0]);
+                p.side("lowerarm01", left, [g.n(65.0, 5.0), 0.0, 0.0]);
+                p.side("wrist", left, [g.n(-15.0, 6.0), 0.0, 0.0]);
             }
         }
         PoseFamily::Sitting => {
@@ -417,8 +415,10 @@ pub fn sample_pose<R: Rng>(rng: &mut R, family: PoseFamily) -> Pose {
                     [g.n(-90.0, 6.0), g.n(0.0, 4.0), g.n(-5.0, 3.0)],
                 );
                 p.side("lowerleg01", left, [g.n(95.0, 8.0), 0.0, 0.0]);
-                p.side("upperarm01", left, [g.n(30.0, 6.0), 0.0, g.n(-35.0, 4.0)]);
-                p.side("lowerarm01", left, [g.n(40.0, 8.0), 0.0, 0.0]);
+                // hands resting on the thighs
+                p.side("upperarm01", left, [g.n(35.0, 5.0), 0.0, g.n(-35.0, 4.0)]);
+                p.side("upperarm02", left, [0.0, g.n(30.0, 10.0), 0.0]);
+                p.side("lowerarm01", left, [g.n(0.0, 8.0), 0.0, 0.0]);
             }
             p.set("spine04", [g.n(8.0, 4.0), 0.0, 0.0]);
         }
@@ -443,6 +443,8 @@ pub fn sample_pose<R: Rng>(rng: &mut R, family: PoseFamily) -> Pose {
             for (b, w) in SPINE.iter().zip([0.3, 0.25, 0.2, 0.15, 0.1]) {
                 p.set(b, [trunk * w, g.n(0.0, 1.5), 0.0]);
             }
+            // the pelvis tilts forward about the hips (root), the legs stay upright
+            p.set("root", [hip, 0.0, 0.0]);
             for left in [true, false] {
                 p.side("upperleg01", left, [-hip, 0.0, g.n(-3.0, 2.0)]);
                 p.side("lowerleg01", left, [g.n(8.0, 5.0).max(0.0), 0.0, 0.0]);

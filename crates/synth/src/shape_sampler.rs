@@ -18,6 +18,15 @@ pub struct ShapeOptions {
     /// Largest |value| of the symmetric local changes ([`SAMPLED_LOCAL_CHANGES`]) drawn
     /// uniformly; 0 turns them off.
     pub local_changes: f64,
+    /// Width of each sex's gender band: `gender ~ U(0, w)` for males and `U(1 − w, 1)` for
+    /// females, each with probability ½. `1.0` is anny's `U(0, 1)` (many androgynous
+    /// bodies); the dataset default 0.3 gives clearly male and female bodies.
+    #[serde(default = "one")]
+    pub sex_band: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 impl ShapeOptions {
@@ -29,19 +38,22 @@ impl ShapeOptions {
             race: false,
             breasts: false,
             local_changes: 0.0,
+            sex_band: 1.0,
         }
     }
 }
 
 impl Default for ShapeOptions {
-    /// The dataset default: calibrated ages 2–90 y, plus race mix, breast shape and local
-    /// changes up to ±0.35 for more varied proportions.
+    /// The dataset default: calibrated ages 2–90 y and body build, clearly male or female
+    /// bodies (`sex_band` 0.3), plus race mix, breast shape and local changes up to ±0.35 for
+    /// more varied proportions.
     fn default() -> Self {
         ShapeOptions {
             years: (2.0, 90.0),
             race: true,
             breasts: true,
             local_changes: 0.35,
+            sex_band: 0.3,
         }
     }
 }
@@ -63,7 +75,17 @@ pub fn sample_phenotype<R: Rng>(
     } else {
         y0
     };
-    let gender: f64 = rng.random();
+    let gender: f64 = if opts.sex_band >= 1.0 {
+        rng.random()
+    } else {
+        let w = opts.sex_band.clamp(0.0, 1.0);
+        let u: f64 = rng.random::<f64>() * w;
+        if rng.random_bool(0.5) {
+            u
+        } else {
+            1.0 - u
+        }
+    };
     let table = &calibration[usize::from(gender > 0.5)];
     let age = interp_extrapolate(years, &table.years_anchors, &table.age_anchors);
     let mut draw = |name: &str| -> f64 {
