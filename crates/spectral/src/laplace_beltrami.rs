@@ -100,6 +100,23 @@ impl LaplaceBeltrami {
             .first(k))
     }
 
+    /// Make sure at least `k` eigenpairs are cached (computing them if needed); read them with
+    /// [`Self::spectrum`] while still borrowing `L` and `M` immutably.
+    ///
+    /// # Errors
+    /// As [`eigs_smallest`].
+    pub fn ensure_eigenpairs(&mut self, k: usize) -> Result<()> {
+        self.eigenpairs(k).map(|_| ())
+    }
+
+    /// The first `k` cached eigenpairs, or `None` when fewer are cached.
+    pub fn spectrum(&self, k: usize) -> Option<Spectrum<'_>> {
+        self.cache
+            .as_ref()
+            .filter(|c| c.len() >= k)
+            .map(|c| c.spectrum().first(k))
+    }
+
     /// The cached eigenpairs, if any.
     pub fn cached(&self) -> Option<&EigenPairs> {
         self.cache.as_ref()

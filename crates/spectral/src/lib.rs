@@ -24,16 +24,21 @@
 // Index loops mirror the formulas of the papers they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod adf;
 pub mod cholesky;
+pub mod curvature;
 pub mod eigen;
 mod error;
 pub mod geodesic;
 pub(crate) mod geometry;
+pub mod hks;
 mod laplace_beltrami;
 pub mod laplacian;
 pub mod mass;
+pub mod sihks;
 pub mod sparse;
 pub mod topology;
+pub mod wks;
 
 pub use error::{Error, Result};
 pub use laplace_beltrami::LaplaceBeltrami;
