@@ -1,0 +1,207 @@
+//! `bodymark synth` end to end: files, determinism across thread counts, refusal to overwrite,
+//! clear errors. Needs the body assets (skips when they are missing and BODYMARK_ASSETS is
+//! unset; CI fetches them).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bodymark() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_bodymark"))
+}
+
+fn have_assets() -> bool {
+    if std::env::var_os("BODYMARK_ASSETS").is_some() {
+        return true;
+    }
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    if repo
+        .join("assets/anny/data/mpfb2/3dobjs/base.obj")
+        .is_file()
+    {
+        return true;
+    }
+    eprintln!("skipping: body assets missing (run scripts/fetch-assets.sh)");
+    false
+}
+
+fn run_ok(args: &[&str]) -> String {
+    let out = bodymark().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "bodymark {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p: PathBuf = e.unwrap().path();
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn synth_writes_a_reproducible_dataset() {
+    if !have_assets() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let a = tmp.path().join("a");
+    let b = tmp.path().join("b");
+    let (sa, sb) = (a.to_str().unwrap(), b.to_str().unwrap());
+    run_ok(&[
+        "synth",
+        "--count",
+        "3",
+        "--seed",
+        "4",
+        "--vertices",
+        "600",
+        "--out",
+        sa,
+        "-q",
+        "--threads",
+        "2",
+    ]);
+    run_ok(&[
+        "synth",
+        "--count",
+        "3",
+        "--seed",
+        "4",
+        "--vertices",
+        "600",
+        "--out",
+        sb,
+        "-q",
+        "--threads",
+        "1",
+    ]);
+    let fa = files(&a);
+    assert_eq!(
+        fa.len(),
+        3 * 4 + 1,
+        "{:?}",
+        fa.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    assert!(
+        fa == files(&b),
+        "same seed, different thread counts: files differ"
+    );
+    let lm: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(a.join("000002.landmarks.json")).unwrap()).unwrap();
+    assert_eq!(lm["landmarks"].as_array().unwrap().len(), 44);
+    assert_eq!(lm["mesh"], "000002.ply");
+    let ds: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(a.join("dataset.json")).unwrap()).unwrap();
+    let s0 = &ds["samples"][0];
+    assert_eq!(s0["stem"], "000000");
+    assert!(
+        s0["subject"].is_string()
+            && s0["pose"].is_string()
+            && s0["phenotype"]["gender"].is_number()
+    );
+    let mesh = bodymark_mesh::io::read(&a.join("000001.ply")).unwrap();
+    assert!(
+        (500..=600).contains(&mesh.vertex_count()),
+        "{}",
+        mesh.vertex_count()
+    );
+    let parts: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(a.join("000001.parts.json")).unwrap()).unwrap();
+    assert_eq!(
+        parts["labels"].as_array().unwrap().len(),
+        mesh.vertex_count()
+    );
+}
+
+#[test]
+fn synth_refuses_a_non_empty_directory_without_force() {
+    if !have_assets() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("keep.txt"), "x").unwrap();
+    let d = tmp.path().to_str().unwrap();
+    let out = bodymark()
+        .args(["synth", "--count", "1", "--out", d, "-q"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("not empty") && err.contains("--force"),
+        "{err}"
+    );
+    run_ok(&[
+        "synth",
+        "--count",
+        "1",
+        "--out",
+        d,
+        "-q",
+        "--force",
+        "--vertices",
+        "400",
+        "--poses",
+        "rest",
+    ]);
+    assert!(tmp.path().join("000000.ply").is_file() && tmp.path().join("keep.txt").is_file());
+}
+
+#[test]
+fn synth_explains_bad_options_and_missing_assets() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path().join("o");
+    let d = d.to_str().unwrap();
+    let out = bodymark()
+        .args([
+            "synth",
+            "--count",
+            "1",
+            "--out",
+            d,
+            "--poses",
+            "walk,moonwalk",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("moonwalk") && err.contains("arms_crossed"),
+        "{err}"
+    );
+    let out = bodymark()
+        .args(["synth", "--count", "1", "--out", d, "--augment", "blur"])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown augmentation 'blur'"));
+    let out = bodymark()
+        .args([
+            "synth",
+            "--count",
+            "1",
+            "--out",
+            d,
+            "--assets",
+            "/nonexistent/anny",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("scripts/fetch-assets.sh") && err.contains("/nonexistent/anny"),
+        "{err}"
+    );
+}
