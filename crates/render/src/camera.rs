@@ -5,7 +5,7 @@
 //! convention up = +Z and front = −Y, the subject's left is +X.
 
 use crate::{Error, Result};
-use bodymark_mesh::{DVec3, Mesh};
+use bodymark_mesh::{orient, DVec3, Mesh};
 use std::fmt;
 use std::str::FromStr;
 
@@ -202,122 +202,52 @@ impl BodyFrame {
         })
     }
 
-    /// The frame to draw `mesh` in: `up` and `front` where given, guessed otherwise.
-    ///
-    /// The guess (until `bodymark_mesh::orient` provides body-aware guesses): up is the
-    /// coordinate axis of largest extent, positive sign; front is the horizontal coordinate
-    /// axis of smaller extent (a body is wider than it is deep), pointing the way the feet
-    /// reach further from the shins (toes versus heels); when the feet do not tell, the
-    /// convention of the up axis: −Y for Z-up meshes, +Z for Y-up meshes. A given `front`
-    /// parallel to `up` is an error; a guessed one is replaced by another axis.
+    /// The frame to draw `mesh` in: `up` and `front` where given, guessed otherwise with
+    /// [`bodymark_mesh::orient::guess_up`] (longest principal axis, signed by the feet/head
+    /// asymmetry) and [`bodymark_mesh::orient::guess_front`] (towards the toes).
     ///
     /// # Errors
-    /// [`Error::Option`] for unusable `up`/`front` vectors.
+    /// [`Error::Option`] for unusable `up`/`front` vectors, or a `front` parallel to `up`.
     pub fn for_mesh(mesh: &Mesh, up: Option<DVec3>, front: Option<DVec3>) -> Result<BodyFrame> {
+        BodyFrame::for_mesh_with_confidence(mesh, up, front).map(|(f, _)| f)
+    }
+
+    /// [`BodyFrame::for_mesh`], also returning the confidence in `[0, 1]` of the guessed
+    /// directions (the smaller of the two when both are guessed; `None` when both are given).
+    ///
+    /// # Errors
+    /// As [`BodyFrame::for_mesh`].
+    pub fn for_mesh_with_confidence(
+        mesh: &Mesh,
+        up: Option<DVec3>,
+        front: Option<DVec3>,
+    ) -> Result<(BodyFrame, Option<f64>)> {
+        let mut confidence: Option<f64> = None;
+        let mut lower = |c: f64| confidence = Some(confidence.map_or(c, |x| x.min(c)));
         let up = match up {
             Some(u) => u,
-            None => guess_up(mesh),
-        };
-        match front {
-            Some(f) => BodyFrame::new(up, f),
             None => {
-                let g = guess_front(mesh, up);
-                BodyFrame::new(up, g).or_else(|_| BodyFrame::new(up, DVec3::X))
+                let g = orient::guess_up(mesh);
+                lower(g.confidence);
+                g.axis
             }
-        }
-    }
-}
-
-/// Coordinate axis of largest extent, positive sign.
-fn guess_up(mesh: &Mesh) -> DVec3 {
-    let e = mesh.bounding_box().map(|b| b.extent()).unwrap_or(DVec3::Z);
-    if e.z >= e.y && e.z >= e.x {
-        DVec3::Z
-    } else if e.y >= e.x {
-        DVec3::Y
-    } else {
-        DVec3::X
-    }
-}
-
-/// Conventional front for an up axis: Z-up → −Y, Y-up → +Z, otherwise the first of −Y, +Z,
-/// +X that is not along up.
-fn conventional_front(up: DVec3) -> DVec3 {
-    let u = up.normalize_or_zero();
-    for cand in [DVec3::NEG_Y, DVec3::Z, DVec3::X] {
-        if u.dot(cand).abs() < 0.7 {
-            return cand;
-        }
-    }
-    DVec3::X
-}
-
-/// Front guess: the horizontal coordinate axis of smaller extent, signed by the feet.
-fn guess_front(mesh: &Mesh, up: DVec3) -> DVec3 {
-    let fallback = conventional_front(up);
-    let u = up.normalize_or_zero();
-    let axes = [DVec3::X, DVec3::Y, DVec3::Z];
-    let horizontal: Vec<DVec3> = axes.into_iter().filter(|a| a.dot(u).abs() < 0.7).collect();
-    if horizontal.len() != 2 || mesh.positions.is_empty() {
-        return fallback;
-    }
-    let extent = |a: DVec3| {
-        let (lo, hi) = mesh
-            .positions
-            .iter()
-            .map(|p| p.dot(a))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-                (l.min(v), h.max(v))
-            });
-        hi - lo
-    };
-    let (w0, w1) = (extent(horizontal[0]), extent(horizontal[1]));
-    let axis = if w0 <= w1 {
-        horizontal[0]
-    } else {
-        horizontal[1]
-    };
-    // Heights along up, normalised to [0, 1].
-    let (hmin, hmax) = mesh
-        .positions
-        .iter()
-        .map(|p| p.dot(u))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-            (l.min(v), h.max(v))
-        });
-    let span = hmax - hmin;
-    if span.is_nan() || span <= 0.0 {
-        return fallback;
-    }
-    let (mut shin_sum, mut shin_n) = (0.0, 0usize);
-    let (mut fmin, mut fmax) = (f64::INFINITY, f64::NEG_INFINITY);
-    for p in &mesh.positions {
-        let t = (p.dot(u) - hmin) / span;
-        let x = p.dot(axis);
-        if t < 0.04 {
-            fmin = fmin.min(x);
-            fmax = fmax.max(x);
-        } else if (0.06..0.14).contains(&t) {
-            shin_sum += x;
-            shin_n += 1;
-        }
-    }
-    if shin_n == 0 || !fmin.is_finite() {
-        return fallback;
-    }
-    let c = shin_sum / shin_n as f64;
-    let (forward, backward) = (fmax - c, c - fmin);
-    let signed = if fallback.dot(axis) < 0.0 {
-        -axis
-    } else {
-        axis
-    };
-    if forward > 1.3 * backward {
-        axis
-    } else if backward > 1.3 * forward {
-        -axis
-    } else {
-        signed
+        };
+        let frame = match front {
+            Some(f) => BodyFrame::new(up, f)?,
+            None => {
+                if !up.is_finite() || up.length() < 1e-12 {
+                    return Err(Error::option(
+                        "up",
+                        format!("{up:?} is not a usable direction"),
+                    ));
+                }
+                let g = orient::guess_front(mesh, up.normalize());
+                lower(g.confidence);
+                BodyFrame::new(up, g.axis)
+                    .or_else(|_| BodyFrame::new(up, up.any_orthonormal_vector()))?
+            }
+        };
+        Ok((frame, confidence))
     }
 }
 
@@ -469,25 +399,17 @@ mod tests {
     }
 
     #[test]
-    fn frame_guess_uses_largest_axis_and_convention() {
-        let mut m = bodymark_mesh::shapes::subdivided_box(
-            DVec3::new(-0.2, -0.1, 0.0),
-            DVec3::new(0.2, 0.1, 1.7),
-            2,
-        );
-        let f = BodyFrame::for_mesh(&m, None, None).unwrap();
-        assert_eq!((f.up, f.front), (DVec3::Z, DVec3::NEG_Y));
-        // Y-up: front +Z.
-        for p in &mut m.positions {
-            *p = DVec3::new(p.x, p.z, -p.y);
-        }
-        let f = BodyFrame::for_mesh(&m, None, None).unwrap();
-        assert_eq!((f.up, f.front), (DVec3::Y, DVec3::Z));
-        // Overrides win; a guessed front parallel to a given up is replaced.
-        let f = BodyFrame::for_mesh(&m, Some(DVec3::NEG_Y), None).unwrap();
-        assert_eq!(f.up, DVec3::NEG_Y);
+    fn given_axes_win_over_guesses() {
+        let m = figure(DVec3::NEG_Y);
+        let (f, c) =
+            BodyFrame::for_mesh_with_confidence(&m, Some(DVec3::Y), Some(DVec3::X)).unwrap();
+        assert_eq!((f.up, f.front, c), (DVec3::Y, DVec3::X, None));
+        let (f, c) = BodyFrame::for_mesh_with_confidence(&m, Some(DVec3::NEG_Z), None).unwrap();
+        assert_eq!(f.up, DVec3::NEG_Z);
         assert!(f.front.dot(f.up).abs() < 1e-12);
+        assert!(c.is_some());
         assert!(BodyFrame::for_mesh(&m, Some(DVec3::Z), Some(DVec3::Z)).is_err());
+        assert!(BodyFrame::for_mesh(&m, Some(DVec3::ZERO), None).is_err());
     }
 
     /// A crude standing figure along `up`: a tall narrow box with a foot reaching towards `toes`.
@@ -511,15 +433,16 @@ mod tests {
     }
 
     #[test]
-    fn front_guess_follows_the_toes() {
+    fn guessed_front_follows_the_toes() {
         for toes in [DVec3::Y, DVec3::NEG_Y] {
-            let f = BodyFrame::for_mesh(&figure(toes), None, None).unwrap();
-            assert_eq!(f.up, DVec3::Z);
+            let (f, c) =
+                BodyFrame::for_mesh_with_confidence(&figure(toes), Some(DVec3::Z), None).unwrap();
             assert!(
                 f.front.dot(toes) > 0.99,
                 "toes {toes:?}: front {:?}",
                 f.front
             );
+            assert!(c.unwrap() > 0.0);
         }
     }
 

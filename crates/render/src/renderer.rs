@@ -135,6 +135,7 @@ pub struct Renderer {
     radius: f64,
     tolerance: f64,
     coloring_legend: Vec<Group>,
+    frame_confidence: Option<f64>,
 }
 
 fn auto_text(opts: &RenderOptions) -> f64 {
@@ -221,7 +222,8 @@ impl Renderer {
         }
         mesh.validate()?;
         coloring.check(mesh.vertex_count())?;
-        let frame = BodyFrame::for_mesh(mesh, opts.up, opts.front)?;
+        let (frame, frame_confidence) =
+            BodyFrame::for_mesh_with_confidence(mesh, opts.up, opts.front)?;
 
         let mut used = vec![false; mesh.vertex_count()];
         for f in &mesh.faces {
@@ -401,12 +403,20 @@ impl Renderer {
             radius,
             tolerance: OCCLUSION_TOLERANCE * diag,
             coloring_legend,
+            frame_confidence,
         })
     }
 
     /// The body frame the views were drawn in.
     pub fn frame(&self) -> BodyFrame {
         self.frame
+    }
+
+    /// Confidence in `[0, 1]` of the guessed body frame (the less sure of up and front), or
+    /// `None` when both were given. Below 0.5 the views may not show what their captions
+    /// say; the legend then says so.
+    pub fn frame_confidence(&self) -> Option<f64> {
+        self.frame_confidence
     }
 
     /// The views, left to right.
@@ -704,12 +714,21 @@ impl Renderer {
             }
         }
         groups.extend(self.coloring_legend.iter().cloned());
+        let mut notes = Vec::new();
+        if let Some(c) = self.frame_confidence.filter(|&c| c < 0.5) {
+            notes.push(Item::Note(format!(
+                "orientation guessed with low confidence ({c:.2}): the views may not be what their captions say"
+            )));
+        }
         if self.opts.captions && !groups.is_empty() {
+            notes.push(Item::Note(
+                "R/L: subject's right/left, A/P: front/back (anterior/posterior)".into(),
+            ));
+        }
+        if !notes.is_empty() {
             groups.push(Group {
                 title: String::new(),
-                items: vec![Item::Note(
-                    "R/L: subject's right/left, A/P: front/back (anterior/posterior)".into(),
-                )],
+                items: notes,
             });
         }
         groups

@@ -6,7 +6,7 @@ use bodymark_data::format::{LandmarkFile, PartsFile};
 use bodymark_mesh::{DVec3, Mesh};
 use bodymark_render::{
     markers_from_landmarks_styled, parse_axis, Coloring, Marker, MarkerStyle, Occluded,
-    RenderOptions, View,
+    RenderOptions, Renderer, View,
 };
 use std::path::{Path, PathBuf};
 
@@ -431,7 +431,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         up: args.up,
         front: args.front,
         background: args.background,
-        show_labels: !args.no_labels,
+        show_labels: !args.no_labels && !markers.is_empty(),
         title: (!title.is_empty()).then_some(title),
         supersample: args.supersample,
         wireframe: args.wireframe,
@@ -445,8 +445,22 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         ..Default::default()
     };
     let started = std::time::Instant::now();
-    let image = bodymark_render::render(&mesh, &coloring, &markers, &opts)
+    let renderer = Renderer::new(&mesh, &coloring, &opts)
         .with_context(|| format!("cannot draw {}", args.mesh.display()))?;
+    let frame = renderer.frame();
+    log::info!(
+        "body frame: up {:.3?}, front {:.3?}, subject's left {:.3?}",
+        frame.up.to_array(),
+        frame.front.to_array(),
+        frame.left.to_array()
+    );
+    if let Some(c) = renderer.frame_confidence().filter(|&c| c < 0.5) {
+        log::warn!(
+            "{}: up/front guessed with low confidence ({c:.2}); if the views look wrong, pass --up and --front",
+            args.mesh.display()
+        );
+    }
+    let image = renderer.render(&markers)?;
     log::info!("drawn in {:.2} s", started.elapsed().as_secs_f64());
     let bytes = image.to_png()?;
     bodymark_data::format::write_bytes(&out, &bytes, args.force)?;
