@@ -204,7 +204,22 @@ impl Dataset {
     /// ground truth. Meshes are not read.
     pub fn check(&self, require_landmarks: bool) -> Vec<Problem> {
         let mut out = Vec::new();
-        let have: BTreeSet<&str> = self.samples.iter().map(|s| s.stem.as_str()).collect();
+        // Stems with a mesh on disk (not only those of this view: a subset is checked
+        // against the whole directory).
+        let on_disk: BTreeSet<String> = std::fs::read_dir(&self.root)
+            .map(|rd| {
+                rd.flatten()
+                    .map(|e| e.path())
+                    .filter(|p| {
+                        p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+                            MESH_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str())
+                        })
+                    })
+                    .filter_map(|p| p.file_stem().and_then(|s| s.to_str()).map(str::to_string))
+                    .collect()
+            })
+            .unwrap_or_default();
+        let have: BTreeSet<&str> = on_disk.iter().map(String::as_str).collect();
         let meta_path = self.root.join("dataset.json");
         for m in &self.meta.samples {
             if !have.contains(m.stem.as_str()) {
@@ -495,6 +510,9 @@ mod tests {
             .any(|t| t.contains("c.landmarks.json") && t.contains("missing")));
         assert!(text.iter().any(|t| t.contains("zz.landmarks.json")));
         assert_eq!(ds.check(false).len(), 5);
+        // A view of some samples is checked against the whole directory: only the
+        // directory-level problems ('gone', the orphan) remain for the fine sample a.
+        assert_eq!(ds.subset(&[0]).check(true).len(), 2);
         let e = ds.validate(true).unwrap_err().to_string();
         assert!(e.contains("6 problems"), "{e}");
         let e = ds.samples[2].load_truth().unwrap_err().to_string();

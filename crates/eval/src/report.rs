@@ -294,9 +294,18 @@ euclidean_mm_mean,euclidean_mm_median,euclidean_mm_std,euclidean_mm_max,pck_001,
                     a.min(b)
                 }
             });
+            // Bold the best cell, unless every model has the same value.
+            let shown: Vec<String> = vals
+                .iter()
+                .flatten()
+                .map(|x| format!("{x:.digits$}"))
+                .collect();
+            let all_same = shown.windows(2).all(|w| w[0] == w[1]);
             vals.iter()
                 .map(|v| match v {
-                    Some(x) if vals.len() > 1 && Some(*x) == best => format!("**{x:.digits$}**"),
+                    Some(x) if vals.len() > 1 && !all_same && Some(*x) == best => {
+                        format!("**{x:.digits$}**")
+                    }
                     Some(x) => format!("{x:.digits$}"),
                     None => "—".to_string(),
                 })

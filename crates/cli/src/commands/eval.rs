@@ -1,12 +1,233 @@
-//! `bodymark eval`.
+//! `bodymark eval`: score prediction files against ground truth and write a report.
 
 use super::Global;
+use anyhow::{bail, Context};
+use bodymark_data::catalog;
+use bodymark_data::dataset::Dataset;
+use bodymark_eval::evaluate::{evaluate_directories, EvalOptions, PredictionDir};
+use bodymark_eval::geodesic::GeodesicMethod;
+use bodymark_eval::metrics::ScoreOptions;
+use bodymark_eval::report::Report;
+use bodymark_mesh::Units;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `bodymark eval`.
+///
+/// Scores every STEM.landmarks.json of each --pred directory against the ground truth of
+/// the same stem in --truth: geodesic error on the ground-truth mesh (normalised by its
+/// geodesic diameter, and in mm when the units are known), Euclidean error, PCK, left/right
+/// swaps and misses, per landmark and overall. Writes report.md, report.json,
+/// per_landmark.csv, pck.png and pck.svg into --report.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+#[command(after_help = "Examples:\n  \
+    bodymark eval --truth test/ --pred pred/ --report report/\n  \
+    bodymark eval --truth test/ --pred rv/ --pred tnn/ --label random --label template --landmarks seed17 --report cmp/")]
+pub struct Args {
+    /// The ground-truth dataset directory.
+    #[arg(long, value_name = "DIR")]
+    pub truth: PathBuf,
+    /// A directory of predictions, STEM.landmarks.json (repeat for several models).
+    #[arg(long, value_name = "DIR", required = true)]
+    pub pred: Vec<PathBuf>,
+    /// A label for each --pred, in order [default: the method recorded in the files].
+    #[arg(long, value_name = "NAME")]
+    pub label: Vec<String>,
+    /// The landmarks to score: a set (all, seed17, seed16, seed8) or a comma-separated list.
+    #[arg(long, value_name = "SET", default_value = "all")]
+    pub landmarks: String,
+    /// Where to write the report (created if needed).
+    #[arg(long, value_name = "OUT_DIR")]
+    pub report: PathBuf,
+    /// Score only the samples whose dataset.json split is NAME (e.g. test).
+    #[arg(long, value_name = "NAME")]
+    pub split: Option<String>,
+    /// Units of the ground truth when its files say "unknown": m, cm, mm, in.
+    #[arg(long, value_name = "U")]
+    pub units: Option<Units>,
+    /// Geodesic distances: exact (Steiner graph + straightening, default) or heat.
+    #[arg(long, value_name = "METHOD", default_value = "exact")]
+    pub geodesic: GeodesicMethod,
+    /// Report title.
+    #[arg(long, value_name = "TEXT")]
+    pub title: Option<String>,
+    /// Replace a report that exists in --report.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// The command line as typed, for reports (arguments with spaces or quotes are quoted).
+pub(crate) fn command_line() -> String {
+    let mut args = std::env::args();
+    let prog = args
+        .next()
+        .map(|p| {
+            Path::new(&p)
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or(p)
+        })
+        .unwrap_or_else(|| "bodymark".into());
+    std::iter::once(prog)
+        .chain(args.map(|a| {
+            if a.is_empty() || a.contains([' ', '\'', '"', '$', '`', '\\', '*', '?']) {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            } else {
+                a
+            }
+        }))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// A progress bar over `n` items (hidden when quiet or not on a terminal).
+pub(crate) fn progress_bar(n: u64, what: &str, g: &Global) -> indicatif::ProgressBar {
+    if !g.progress() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new(n);
+    b.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{spinner}} {what} [{{bar:30}}] {{pos}}/{{len}}, {{elapsed}} (eta {{eta}}) {{msg}}"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    b
+}
+
+/// Print the pooled summary of every model of a report.
+pub(crate) fn print_summary(r: &Report) {
+    let mm = r.models.iter().all(|m| m.has_mm());
+    println!(
+        "{} — {} samples, landmarks: {}",
+        r.dataset.name, r.dataset.samples, r.landmark_set
+    );
+    print!(
+        "  {:<22} {:>7} {:>6} {:>6} {:>10} {:>10}",
+        "model", "scored", "misses", "swaps", "mean geo", "median"
+    );
+    if mm {
+        print!(" {:>10} {:>10}", "geo mm", "eucl mm");
+    }
+    println!(" {:>8} {:>8}", "PCK@.01", "PCK@.05");
+    for m in &r.models {
+        let o = &m.overall;
+        let g = o.geodesic_norm;
+        print!(
+            "  {:<22} {:>7} {:>6} {:>6} {:>10} {:>10}",
+            m.label,
+            o.truths - o.misses,
+            o.misses,
+            o.swaps,
+            g.map(|g| format!("{:.4}", g.mean)).unwrap_or("-".into()),
+            g.map(|g| format!("{:.4}", g.median)).unwrap_or("-".into()),
+        );
+        if mm {
+            print!(
+                " {:>10} {:>10}",
+                o.geodesic_mm
+                    .map(|g| format!("{:.1}", g.mean))
+                    .unwrap_or("-".into()),
+                o.euclidean_mm
+                    .map(|g| format!("{:.1}", g.mean))
+                    .unwrap_or("-".into())
+            );
+        }
+        println!(" {:>8.3} {:>8.3}", o.pck_001, o.pck_005);
+        for (stem, why) in m.failed.iter().take(5) {
+            println!("    failed: {stem}: {why}");
+        }
+    }
+}
+
+/// Write a report and tell the user where it is.
+pub(crate) fn write_report(r: &Report, dir: &Path, force: bool, g: &Global) -> anyhow::Result<()> {
+    r.write(dir, force)?;
+    if !g.quiet {
+        print_summary(r);
+        println!("report: {}", dir.join("report.md").display());
+    }
+    Ok(())
+}
 
 /// Run `bodymark eval`.
-pub fn run(_args: Args, _g: &Global) -> anyhow::Result<()> {
-    anyhow::bail!("`bodymark eval` is not available in this build yet")
+pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
+    if !args.label.is_empty() && args.label.len() != args.pred.len() {
+        bail!(
+            "{} --label for {} --pred: give one label per prediction directory, in order",
+            args.label.len(),
+            args.pred.len()
+        );
+    }
+    let landmarks = catalog::landmark_set(&args.landmarks)?;
+    let truth = Dataset::open(&args.truth)?;
+    let samples = match &args.split {
+        Some(split) => {
+            let idx = truth.split_named(split);
+            if idx.is_empty() {
+                bail!(
+                    "{}: no sample has split '{split}' in dataset.json",
+                    args.truth.display()
+                );
+            }
+            Some(idx)
+        }
+        None => None,
+    };
+    let preds: Vec<PredictionDir> = args
+        .pred
+        .iter()
+        .enumerate()
+        .map(|(i, dir)| PredictionDir {
+            label: args.label.get(i).cloned(),
+            dir: dir.clone(),
+        })
+        .collect();
+    let n = samples.as_ref().map_or(truth.len(), Vec::len) as u64;
+    let bar = progress_bar(n, "score", g);
+    let options = EvalOptions {
+        landmarks,
+        score: ScoreOptions {
+            geodesic: args.geodesic,
+            units: args.units,
+        },
+    };
+    let ev = evaluate_directories(&truth, samples.as_deref(), &preds, &options, &|| bar.inc(1))
+        .with_context(|| format!("scoring against {}", args.truth.display()))?;
+    bar.finish_and_clear();
+    let protocol = match &args.split {
+        Some(s) => format!(
+            "predictions in {} scored against split '{s}' of {}",
+            args.pred
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            args.truth.display()
+        ),
+        None => format!(
+            "predictions in {} scored against every sample of {}",
+            args.pred
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            args.truth.display()
+        ),
+    };
+    let title = args
+        .title
+        .clone()
+        .unwrap_or_else(|| format!("bodymark evaluation on {}", ev.dataset.name));
+    let mut report = Report::new(
+        &title,
+        &command_line(),
+        ev.dataset,
+        &protocol,
+        &args.landmarks,
+        &ev.geodesic,
+        ev.models,
+    );
+    report.warnings.splice(0..0, ev.warnings);
+    write_report(&report, &args.report, args.force, g)
 }

@@ -1,12 +1,145 @@
-//! `bodymark train`.
+//! `bodymark train`: train a landmarker on a dataset directory and save it as a model file.
 
 use super::Global;
+use anyhow::{bail, Context};
+use bodymark_data::catalog;
+use bodymark_data::dataset::Dataset;
+use bodymark_landmark::TrainOptions;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::Instant;
 
 /// Arguments of `bodymark train`.
+///
+/// Trains METHOD on the meshes of DIR that have ground truth (STEM.landmarks.json) and writes
+/// the model to -o. Training is deterministic for a seed.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+#[command(after_help = "Examples:\n  \
+    bodymark train --method template-nn --data train/ -o template.bmm\n  \
+    bodymark train --method template-nn --data synth/ --split train --landmarks seed17 --set icp=10 -o t.bmm")]
+pub struct Args {
+    /// The method to train (see `bodymark methods`).
+    #[arg(long, value_name = "M")]
+    pub method: String,
+    /// The dataset directory (meshes with .landmarks.json sidecars, optional dataset.json).
+    #[arg(long, value_name = "DIR")]
+    pub data: PathBuf,
+    /// The landmarks to learn: a set (all, seed17, seed16, seed8) or a comma-separated list.
+    #[arg(long, value_name = "SET", default_value = "all")]
+    pub landmarks: String,
+    /// Where to write the model.
+    #[arg(short, long, value_name = "MODEL")]
+    pub output: PathBuf,
+    /// A method setting, KEY=VALUE (repeatable); VALUE is read as JSON when it parses
+    /// (numbers, true/false, "strings"), else as a string.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_setting)]
+    pub settings: Vec<(String, serde_json::Value)>,
+    /// Seed for every random choice of the training.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Train only on the samples whose dataset.json split is NAME (e.g. train).
+    #[arg(long, value_name = "NAME")]
+    pub split: Option<String>,
+    /// Replace the model file if it exists.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Parse `KEY=VALUE`.
+pub(crate) fn parse_setting(s: &str) -> Result<(String, serde_json::Value), String> {
+    let (k, v) = s
+        .split_once('=')
+        .ok_or_else(|| format!("'{s}' is not KEY=VALUE (e.g. icp=10)"))?;
+    let k = k.trim();
+    if k.is_empty() {
+        return Err(format!("'{s}': the key is empty"));
+    }
+    let v = v.trim();
+    let value = serde_json::from_str(v).unwrap_or_else(|_| serde_json::Value::String(v.into()));
+    Ok((k.to_string(), value))
+}
+
+/// Build the training options from the common arguments.
+pub(crate) fn train_options(
+    landmarks: &str,
+    seed: u64,
+    settings: &[(String, serde_json::Value)],
+    progress: bool,
+) -> anyhow::Result<TrainOptions> {
+    Ok(TrainOptions {
+        landmarks: catalog::landmark_set(landmarks)?,
+        seed,
+        progress,
+        settings: settings.iter().cloned().collect::<BTreeMap<_, _>>(),
+    })
+}
 
 /// Run `bodymark train`.
-pub fn run(_args: Args, _g: &Global) -> anyhow::Result<()> {
-    anyhow::bail!("`bodymark train` is not available in this build yet")
+pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
+    let method = bodymark_landmark::method(&args.method)?;
+    let Some(train) = method.train else {
+        bail!(
+            "method '{}' is rule-based and needs no training: run `bodymark detect --method {}`",
+            method.name,
+            method.name
+        );
+    };
+    if args.output.exists() && !args.force {
+        bail!(
+            "{}: exists; pass --force to replace it or choose another -o",
+            args.output.display()
+        );
+    }
+    let options = train_options(&args.landmarks, args.seed, &args.settings, g.progress())?;
+    let mut ds = Dataset::open(&args.data)?;
+    if let Some(split) = &args.split {
+        let idx = ds.split_named(split);
+        if idx.is_empty() {
+            bail!(
+                "{}: no sample has split '{split}' in dataset.json",
+                args.data.display()
+            );
+        }
+        ds = ds.subset(&idx);
+    }
+    ds.validate(true)?;
+    let start = Instant::now();
+    let model = train(&ds, &options)
+        .with_context(|| format!("training '{}' on {}", method.name, args.data.display()))?;
+    let seconds = start.elapsed().as_secs_f64();
+    let mut file = model.to_model()?;
+    file.header.training.seconds = seconds;
+    if file.header.training.dataset.is_empty() {
+        file.header.training.dataset = ds.name();
+    }
+    file.write(&args.output, args.force)?;
+    if !g.quiet {
+        let size = std::fs::metadata(&args.output)
+            .map(|m| m.len())
+            .unwrap_or(0);
+        println!(
+            "trained {} on {} samples ({} subjects) of {} in {seconds:.2} s: {} landmarks -> {} ({:.1} KiB)",
+            method.name,
+            ds.len(),
+            ds.subjects().len(),
+            ds.name(),
+            file.header.landmarks.len(),
+            args.output.display(),
+            size as f64 / 1024.0
+        );
+        let missing: Vec<&str> = options
+            .landmarks
+            .iter()
+            .copied()
+            .filter(|n| !file.header.landmarks.iter().any(|l| l == n))
+            .collect();
+        if !missing.is_empty() {
+            eprintln!(
+                "warning: no training sample has {} of the requested landmarks, which the model will not place: {}",
+                missing.len(),
+                missing.join(", ")
+            );
+        }
+    }
+    Ok(())
 }

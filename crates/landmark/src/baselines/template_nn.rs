@@ -8,8 +8,9 @@
 //! principal axes of its surface (exact area moments of the triangles) and scaled by `√area`,
 //! then sampled (area-uniform points). The reference body is the
 //! medoid of the first `reference_pool` bodies under the fit score below. Every body is then
-//! rotated onto the reference by the best of the 24 axis rotations (optionally refined by
-//! ICP), and the template keeps the reference's points plus, for every landmark, the mean of
+//! aligned onto the reference by a least-squares rigid fit of the landmarks they share (so
+//! left and right never mix; the best of the 24 axis rotations of the surface when fewer than
+//! three are shared), and the template keeps the reference's points plus, for every landmark, the mean of
 //! its aligned positions over the training bodies (`template = "mean"`, the default) or the
 //! reference body's own position (`template = "medoid"`).
 //!
@@ -171,13 +172,22 @@ fn best_fit(
     dst_tree: &KdTree,
     icp: usize,
 ) -> (Rigid, f64, f64) {
+    // Screen the 24 rotations on a prefix of the points (the samples are in random order,
+    // so a prefix is a random subset), then score the three best on all of them.
+    const SCREEN: usize = 250;
+    let (ss, ds) = (&src[..src.len().min(SCREEN)], &dst[..dst.len().min(SCREEN)]);
     let mut fits: Vec<(f64, Rigid)> = axis_rotations()
         .into_iter()
         .map(|r| {
             let t = Rigid { r, t: DVec3::ZERO };
-            (chamfer(src, src_tree, dst, dst_tree, &t), t)
+            (chamfer(ss, src_tree, ds, dst_tree, &t), t)
         })
         .collect();
+    fits.sort_by(|a, b| a.0.total_cmp(&b.0));
+    fits.truncate(3);
+    for f in &mut fits {
+        f.0 = chamfer(src, src_tree, dst, dst_tree, &f.1);
+    }
     fits.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (mut best, mut map) = fits[0];
     let runner_up = fits.get(1).map_or(f64::INFINITY, |f| f.0);
@@ -299,16 +309,33 @@ impl TemplateNn {
             .min_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)))
             .unwrap_or(0);
         let reference = &canon[ref_i];
-        // Align every body onto the reference.
+        // Align every body onto the reference by its landmarks (Horn's least-squares rigid
+        // fit on the landmarks both have, which knows left from right), falling back to the
+        // best axis rotation of the surface when fewer than three landmarks are shared.
         let maps: Vec<Rigid> = canon
             .par_iter()
             .enumerate()
             .map(|(i, b)| {
                 if i == ref_i {
-                    Rigid {
+                    return Rigid {
                         r: DMat3::IDENTITY,
                         t: DVec3::ZERO,
-                    }
+                    };
+                }
+                let (src, dst): (Vec<DVec3>, Vec<DVec3>) = b
+                    .landmarks
+                    .iter()
+                    .filter_map(|(n, p)| {
+                        reference
+                            .landmarks
+                            .iter()
+                            .find(|(m, _)| m == n)
+                            .map(|(_, q)| (*p, *q))
+                    })
+                    .unzip();
+                if src.len() >= 3 {
+                    let (r, t) = horn_rigid(&src, &dst);
+                    Rigid { r, t }
                 } else {
                     best_fit(
                         &b.points,
@@ -322,6 +349,7 @@ impl TemplateNn {
             })
             .collect();
         let mut landmarks = Vec::new();
+        let mut absent = Vec::new();
         for &name in &wanted {
             let pos: Vec<DVec3> = if settings.template == "medoid" {
                 reference
@@ -343,10 +371,17 @@ impl TemplateNn {
                     .collect()
             };
             if pos.is_empty() {
-                log::warn!("template-nn: no training body has '{name}'; it will not be placed");
+                absent.push(name);
                 continue;
             }
             landmarks.push((name, pos.iter().copied().sum::<DVec3>() / pos.len() as f64));
+        }
+        if !absent.is_empty() {
+            log::info!(
+                "template-nn: no training body has {} of the requested landmarks: {}",
+                absent.len(),
+                absent.join(", ")
+            );
         }
         if landmarks.is_empty() {
             return Err(Error::Training(
