@@ -52,7 +52,7 @@ pub const RULES: [(&str, &str); 26] = [
     ("crotch", "Crotch point: the lowest (min Z) mid-line skin vertex."),
     ("eye_l", "Pupil point: where the line of sight through the eyeball centre (eye.L head), from in front along +Y, first meets the skin surface (the surface in the eye socket)."),
     ("ear_l", "Ear centre: of the head skin vertices at least 3 mm more lateral than the side of the skull (within 1 cm of the head's greatest half-width, between the eye and the mouth height), the one closest to their centroid."),
-    ("acromion_l", "Acromion: among skin vertices within 12 cm of the shoulder joint (upperarm01.L head) and above it, the one furthest in the lateral-superior direction (X + 0.75 Z)."),
+    ("acromion_l", "Acromion: the highest skin vertex over the shoulder joint (upperarm01.L head), 0.5–3 cm lateral of its centre and within ±2 cm of it front-to-back: the lateral edge of the acromion at the top of the shoulder."),
     ("axilla_l", "Axilla: in the coronal slab ±1.5 cm about the shoulder joint, 2–14 cm below it and medial of it, the highest skin vertex whose normal points downwards (n·Z < −0.5): the apex of the armpit hollow."),
     ("nipple_l", "Thelion: the point of the left nipple cap (the nudity-edit cap quads) nearest to the centroid of its ring vertices 8434–8449."),
     ("elbow_l", "Radiale region: from the elbow joint centre (lowerarm01.L head), along the elbow's lateral axis (upper-arm direction × anterior direction, pointing to +X), the first skin hit: the lateral epicondyle."),
@@ -280,8 +280,13 @@ impl<'a> Ctx<'a> {
             }
             "acromion_l" => {
                 let s = self.head("upperarm01.L");
-                let c = self.verts(|v| p[v].x > 0.0 && p[v].z > s.z && (p[v] - s).length() < 0.12);
-                Anchor::vertex(self.argmax(&c, |v| p[v].x + 0.75 * p[v].z) as u32)
+                let c = self.verts(|v| {
+                    p[v].x > s.x + 0.005
+                        && p[v].x < s.x + 0.03
+                        && (p[v].y - s.y).abs() < 0.02
+                        && (p[v] - s).length() < 0.12
+                });
+                Anchor::vertex(self.argmax(&c, |v| p[v].z) as u32)
             }
             "axilla_l" => {
                 let s = self.head("upperarm01.L");
