@@ -1,0 +1,13 @@
+//! Fuzz the Stl reader: any bytes must give a valid mesh or an error, never a panic.
+#![no_main]
+
+use bodymark_mesh::io::{read_bytes, Format};
+use libfuzzer_sys::fuzz_target;
+use std::path::Path;
+
+fuzz_target!(|data: &[u8]| {
+    if let Ok((mesh, info)) = read_bytes(data, Format::Stl, Path::new("fuzz.stl")) {
+        mesh.validate().expect("readers return valid meshes");
+        assert_eq!(info.triangles, mesh.face_count());
+    }
+});
