@@ -2,33 +2,69 @@
 
 use super::part_frame::{frame_from_parts, PartFrame};
 use super::part_heat_diffusion::{PhdsOptions, PhdsSolver};
+use super::shape_diameter::{shape_diameter, PAPER_CONES};
 use crate::boost::DenseMatrix;
 use crate::{Error, Result};
 use bodymark_data::catalog::PARTS14;
-use bodymark_mesh::Mesh;
+use bodymark_mesh::{DVec3, Mesh};
+use bodymark_spectral::curvature;
+use bodymark_spectral::hks::{hks, HksOptions, TimeSamples};
 use bodymark_spectral::mass::lumped_mass;
+use bodymark_spectral::sihks::{sihks, SihksOptions};
+use bodymark_spectral::wks::{wks, WksOptions};
+use bodymark_spectral::LaplaceBeltrami;
 use serde::{Deserialize, Serialize};
 
-/// One descriptor block of the feature vector.
+/// One descriptor block of the feature vector (paper 000, Table 1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
 #[serde(rename_all = "kebab-case")]
 pub enum Block {
     /// Part heat diffusion signature: `#pairs × 14` (42 with the paper's three pairs).
     Phds,
+    /// Heat kernel signature, 30 automatic times, heat-trace scaled.
+    Hks,
+    /// Scale-invariant HKS, 30 Fourier magnitudes.
+    Sihks,
+    /// Wave kernel signature, 30 energies.
+    Wks,
+    /// Principal curvatures and eight combinations (`bodymark_spectral::curvature`, made
+    /// dimensionless): 10.
+    Curvature,
     /// Unit vertex normal in the body frame (front, left, up): 3.
     Normal,
+    /// Shape diameter at cone angles 40–80° (relative to `√area`): 5.
+    Sdf,
 }
 
 impl Block {
     /// Every block, in feature order.
-    pub const ALL: [Block; 2] = [Block::Phds, Block::Normal];
+    pub const ALL: [Block; 7] = [
+        Block::Phds,
+        Block::Hks,
+        Block::Sihks,
+        Block::Wks,
+        Block::Curvature,
+        Block::Normal,
+        Block::Sdf,
+    ];
 
-    /// The name used in settings and reports (`phds`, `normal`).
+    /// The name used in settings and reports (`phds`, `hks`, `sihks`, `wks`, `curvature`,
+    /// `normal`, `sdf`).
     pub fn name(self) -> &'static str {
         match self {
             Block::Phds => "phds",
+            Block::Hks => "hks",
+            Block::Sihks => "sihks",
+            Block::Wks => "wks",
+            Block::Curvature => "curvature",
             Block::Normal => "normal",
+            Block::Sdf => "sdf",
         }
+    }
+
+    /// Whether the block needs the Laplace–Beltrami eigenpairs.
+    pub fn spectral(self) -> bool {
+        matches!(self, Block::Hks | Block::Sihks | Block::Wks)
     }
 
     /// Parse a block name.
@@ -55,6 +91,12 @@ pub struct FeatureSettings {
     pub blocks: Vec<Block>,
     /// PHDS settings.
     pub phds: PhdsOptions,
+    /// Laplace–Beltrami eigenpairs for HKS, SI-HKS and WKS. Default 100.
+    pub eigenpairs: usize,
+    /// Dimensions of each spectral block. Default 30.
+    pub spectral_dims: usize,
+    /// SDF cone angles, degrees. Default 40, 50, 60, 70, 80.
+    pub sdf_cones: Vec<f64>,
 }
 
 impl Default for FeatureSettings {
@@ -62,6 +104,9 @@ impl Default for FeatureSettings {
         FeatureSettings {
             blocks: Block::ALL.to_vec(),
             phds: PhdsOptions::default(),
+            eigenpairs: 100,
+            spectral_dims: 30,
+            sdf_cones: PAPER_CONES.to_vec(),
         }
     }
 }
@@ -71,7 +116,10 @@ impl FeatureSettings {
     pub fn block_dims(&self, b: Block) -> usize {
         match b {
             Block::Phds => self.phds.ab.len() * PARTS14.len(),
+            Block::Hks | Block::Sihks | Block::Wks => self.spectral_dims,
+            Block::Curvature => 10,
             Block::Normal => 3,
+            Block::Sdf => self.sdf_cones.len(),
         }
     }
 
@@ -124,25 +172,85 @@ pub fn vertex_features(
     let dims = settings.dims();
     let mut data = vec![0f32; n * dims];
     let mut offset = 0;
+    let total_area: f64 = areas.iter().sum();
+    let scale = total_area.sqrt();
+    let normals = mesh.vertex_normals();
+    let mut lb = None;
+    if settings.blocks.iter().any(|b| b.spectral()) {
+        let mut op = LaplaceBeltrami::new(mesh);
+        let k = settings.eigenpairs.min(n.saturating_sub(1)).max(2);
+        op.ensure_eigenpairs(k)
+            .map_err(|e| Error::Input(format!("Laplace–Beltrami eigenpairs: {e}")))?;
+        lb = Some((op, k));
+    }
+    let mut put = |offset: usize, w: usize, value: &dyn Fn(usize, usize) -> f64| {
+        for v in 0..n {
+            for k in 0..w {
+                data[v * dims + offset + k] = value(v, k) as f32;
+            }
+        }
+    };
     for &block in &settings.blocks {
         let w = settings.block_dims(block);
         match block {
+            Block::Hks | Block::Sihks | Block::Wks => {
+                let (op, k) = lb.as_ref().expect("eigenpairs computed");
+                let spectrum = op.spectrum(*k).expect("cached");
+                let m = match block {
+                    Block::Hks => hks(
+                        spectrum,
+                        &HksOptions {
+                            times: TimeSamples::Auto { count: w },
+                            ..Default::default()
+                        },
+                    ),
+                    Block::Sihks => sihks(
+                        spectrum,
+                        &SihksOptions {
+                            frequencies: w,
+                            ..Default::default()
+                        },
+                    ),
+                    _ => wks(
+                        spectrum,
+                        &WksOptions {
+                            energies: w,
+                            ..Default::default()
+                        },
+                    ),
+                };
+                // HKS and WKS: log of the scaled values (they span decades).
+                let log = block != Block::Sihks;
+                put(offset, w, &|v, j| {
+                    let x = if j < m.ncols() { m[(v, j)] } else { 0.0 };
+                    if log {
+                        x.max(1e-12).ln()
+                    } else {
+                        x
+                    }
+                });
+            }
+            Block::Curvature => {
+                // bodymark_spectral's ten curvature descriptors, made dimensionless with the
+                // length √area (columns k1, k2, mean, gaussian, shape index, curvedness,
+                // log curvedness, anisotropy, |k1|+|k2|, bending).
+                let c = curvature::descriptors(mesh);
+                const POWER: [i32; 10] = [1, 1, 1, 2, 0, 1, 0, 1, 1, 2];
+                put(offset, w, &|v, j| c[(v, j)] * scale.powi(POWER[j]));
+            }
+            Block::Sdf => {
+                let s = shape_diameter(mesh, &normals, &settings.sdf_cones);
+                put(offset, w, &|v, j| s[v][j] / scale);
+            }
             Block::Phds => {
                 let sig =
                     PhdsSolver::new(mesh)?.signature(parts14, PARTS14.len(), &settings.phds)?;
-                for v in 0..n {
-                    for k in 0..w {
-                        data[v * dims + offset + k] = sig[v * w + k] as f32;
-                    }
-                }
+                put(offset, w, &|v, k| sig[v * w + k]);
             }
             Block::Normal => {
                 let r = frame.to_body();
-                for (v, nv) in mesh.vertex_normals().into_iter().enumerate() {
-                    let b = r * nv;
-                    data[v * dims + offset..v * dims + offset + 3]
-                        .copy_from_slice(&[b.x as f32, b.y as f32, b.z as f32]);
-                }
+                let b: Vec<DVec3> = normals.iter().map(|&nv| r * nv).collect();
+                put(offset, w, &|v, j| b[v][j]);
             }
         }
         offset += w;

@@ -25,6 +25,7 @@ pub mod part_frame;
 pub mod part_heat_diffusion;
 mod prepare;
 mod settings;
+pub mod shape_diameter;
 pub mod working_mesh;
 
 pub use features::{vertex_features, Block, FeatureSettings, VertexFeatures};

@@ -207,6 +207,7 @@ mod tests {
         let mut m = BTreeMap::new();
         m.insert("tau".to_string(), serde_json::json!("0.1"));
         m.insert("labels".to_string(), serde_json::json!("0-1"));
+        m.insert("descriptors".to_string(), serde_json::json!("phds,normal"));
         m.insert("without".to_string(), serde_json::json!("normal"));
         m.insert("estimators".to_string(), serde_json::json!(7));
         let s = PhdsSettings::from_overrides(&m).unwrap();
