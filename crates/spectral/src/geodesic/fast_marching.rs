@@ -8,12 +8,13 @@ use std::collections::BinaryHeap;
 /// `max_distance` (vertices farther away get `f64::INFINITY`; pass `f64::INFINITY` for no
 /// truncation). `#V` values in mesh units.
 ///
-/// Implements Kimmel & Sethian 1998, "Computing geodesic paths on manifolds", §3: the
-/// planar-wavefront update in each triangle with two known corners, accepted only when the
-/// characteristic crosses that triangle (upwind condition); otherwise the edge (Dijkstra)
-/// update. Deviations from the paper: obtuse triangles are not unfolded, so they fall back to
-/// the edge update — first-order accurate on reasonable meshes, never below the Euclidean
-/// distance.
+/// Implements fast marching on triangulated domains (Kimmel & Sethian 1998, "Computing
+/// geodesic paths on manifolds", §3) with the point-source triangle update of Novotni & Klein
+/// 2002 ("Computing geodesic distances on triangular meshes", §3.2) instead of the planar
+/// wavefront: the source is unfolded into the plane of each triangle from the distances of two
+/// known corners, which makes the method exact on flat meshes away from obtuse triangles.
+/// Updates whose straight path does not cross the triangle fall back to the edge (Dijkstra)
+/// update. Deviations from the papers: obtuse triangles are not split or unfolded further.
 ///
 /// # Panics
 /// If a source index is `>= #V`.
@@ -136,9 +137,9 @@ impl<'a> FastMarching<'a> {
                         if ws.known[a] {
                             cand = cand.min(ws.dist[a] + (pos[x] - pos[a]).length());
                             if ws.known[b] {
-                                if let Some(t) =
-                                    planar_update(pos[x], pos[a], ws.dist[a], pos[b], ws.dist[b])
-                                {
+                                if let Some(t) = point_source_update(
+                                    pos[x], pos[a], ws.dist[a], pos[b], ws.dist[b],
+                                ) {
                                     cand = cand.min(t);
                                 }
                             }
@@ -166,51 +167,38 @@ impl<'a> FastMarching<'a> {
     }
 }
 
-/// Arrival time at `c` of the planar front through `a` at time `ta` and `b` at time `tb`, or
-/// `None` when the characteristic through `c` does not cross the segment `ab`.
+/// Distance at `c` from a point source consistent with distances `ta` at `a` and `tb` at `b`:
+/// the source is placed in the plane of the triangle `(a, b, c)`, unfolded across the edge `ab`
+/// (away from `c`), at distance `ta` from `a` and `tb` from `b`; the result is `|c - source|`,
+/// or `None` when the circles do not meet or the straight path does not cross the edge `ab`.
 #[inline]
-fn planar_update(c: DVec3, a: DVec3, ta: f64, b: DVec3, tb: f64) -> Option<f64> {
-    // 2-D frame with c at the origin, a on the x axis.
-    let ea = a - c;
-    let eb = b - c;
-    let la = ea.length();
-    if !(la > 0.0) {
+fn point_source_update(c: DVec3, a: DVec3, ta: f64, b: DVec3, tb: f64) -> Option<f64> {
+    // 2-D frame: a = (0, 0), b = (l, 0), c above the x axis.
+    let eb = b - a;
+    let l = eb.length();
+    if !(l > 0.0) {
         return None;
     }
-    let ex = ea / la;
-    let bx = eb.dot(ex);
-    let by = (eb - ex * bx).length();
-    if !(by > 1e-12 * la) {
+    let ex = eb / l;
+    let ec = c - a;
+    let cx = ec.dot(ex);
+    let cy = (ec - ex * cx).length();
+    if !(cy > 1e-12 * l) {
         return None;
     }
-    // Rows of P are a = (la, 0) and b = (bx, by); n solves P n = (ta - T, tb - T).
-    // P⁻¹ = 1/(la·by) [[by, 0], [-bx, la]].
-    let det = la * by;
-    let inv = |u: f64, w: f64| [(by * u) / det, (-bx * u + la * w) / det];
-    let q = inv(ta, tb);
-    let e = inv(1.0, 1.0);
-    let aa = e[0] * e[0] + e[1] * e[1];
-    let bb = -2.0 * (q[0] * e[0] + q[1] * e[1]);
-    let cc = q[0] * q[0] + q[1] * q[1] - 1.0;
-    let disc = bb * bb - 4.0 * aa * cc;
-    if disc < 0.0 {
+    let sx = (ta * ta - tb * tb + l * l) / (2.0 * l);
+    let h2 = ta * ta - sx * sx;
+    if h2 < 0.0 {
         return None;
     }
-    let t = (-bb + disc.sqrt()) / (2.0 * aa);
-    if t < ta.max(tb) {
+    let sy = -h2.sqrt();
+    // Where the segment source → c crosses the x axis.
+    let t = -sy / (cy - sy);
+    let px = sx + t * (cx - sx);
+    if px < -1e-12 * l || px > l * (1.0 + 1e-12) {
         return None;
     }
-    // Propagation direction n = q - t e; the front came from -n, which must lie in the cone
-    // spanned by a and b: -n = α a + β b with α, β ≥ 0.
-    let n = [q[0] - t * e[0], q[1] - t * e[1]];
-    // Solve [a b] (α, β)ᵀ = -n with a = (la, 0), b = (bx, by).
-    let beta = -n[1] / by;
-    let alpha = (-n[0] - beta * bx) / la;
-    if alpha >= -1e-12 && beta >= -1e-12 {
-        Some(t)
-    } else {
-        None
-    }
+    Some(((cx - sx).powi(2) + (cy - sy).powi(2)).sqrt())
 }
 
 #[cfg(test)]
@@ -232,8 +220,9 @@ mod tests {
             efm = efm.max(fm[i] - e);
             edj = edj.max(dj[i] - e);
         }
-        assert!(efm < 0.03, "fast marching error {efm}");
-        assert!(efm < 0.5 * edj, "fm {efm} vs dijkstra {edj}");
+        // Exact on a flat mesh (the point-source update unfolds straight lines).
+        assert!(efm < 1e-9, "fast marching error {efm}");
+        assert!(edj > 0.01, "dijkstra {edj}");
     }
 
     #[test]
@@ -246,7 +235,17 @@ mod tests {
             let g = p0.dot(*p).clamp(-1.0, 1.0).acos();
             max_err = max_err.max((d[i] - g).abs());
         }
-        assert!(max_err < 0.03 * std::f64::consts::PI, "{max_err}");
+        // Unfolding accumulates curvature error far away (the antipode, at the cut locus, is
+        // 1.3% short on this mesh); locally the distances are accurate.
+        assert!(max_err < 0.015 * std::f64::consts::PI, "{max_err}");
+        let local = mesh
+            .positions
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p0.dot(**p) > 1f64.cos())
+            .map(|(i, p)| (d[i] - p0.dot(*p).clamp(-1.0, 1.0).acos()).abs())
+            .fold(0.0, f64::max);
+        assert!(local < 0.005, "within one radian: {local}");
         let fm = FastMarching::new(&mesh);
         let mut ws = fm.workspace();
         fm.run(&[0], 0.5, &mut ws);

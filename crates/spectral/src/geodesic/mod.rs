@@ -6,8 +6,8 @@
 //! * [`point_to_point`] – distance between two [`SurfacePoint`]s, on a mesh or a solver.
 //! * [`all_pairs`] – the full `#V × #V` matrix for small meshes (refuses big ones).
 //! * [`diameter`] – the largest geodesic distance, by repeated farthest-point sweeps.
-//! * [`fast_marching`] – first-order fast marching, optionally truncated at a radius, for
-//!   local distance queries around many centres.
+//! * [`fast_marching`] – fast marching with point-source updates (exact on flat meshes),
+//!   optionally truncated at a radius, for local distance queries around many centres.
 //!
 //! All distances are in the mesh's own length units.
 
