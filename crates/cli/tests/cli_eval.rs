@@ -626,6 +626,104 @@ fn train_detect_cv_and_compare() {
     assert!(e.contains("report.json"), "{e}");
 }
 
+/// The body assets for `bodymark synth`, when present (CI fetches them).
+fn assets() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("BODYMARK_ASSETS") {
+        return Some(PathBuf::from(p));
+    }
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/anny");
+    if repo.join("data/mpfb2/3dobjs/base.obj").is_file() {
+        return Some(repo);
+    }
+    eprintln!("skipping: body assets missing (run scripts/fetch-assets.sh)");
+    None
+}
+
+#[test]
+fn synthetic_bodies_score_zero_against_themselves_and_20mm_when_moved_2cm() {
+    let Some(assets) = assets() else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    ok(&bodymark(
+        &[
+            "synth",
+            "--count",
+            "4",
+            "--seed",
+            "5",
+            "--vertices",
+            "2048",
+            "--out",
+            "synth",
+            "--assets",
+            assets.to_str().unwrap(),
+            "-q",
+        ],
+        tmp.path(),
+    ));
+    ok(&bodymark(
+        &[
+            "eval", "--truth", "synth", "--pred", "synth", "--report", "self", "-q",
+        ],
+        tmp.path(),
+    ));
+    let r = Report::read(&tmp.path().join("self")).unwrap();
+    let o = overall(&r, 0);
+    assert_eq!(o.truths, 4 * 44);
+    assert_eq!(o.geodesic_norm.unwrap().max, 0.0);
+    assert_eq!(o.euclidean_mm.unwrap().max, 0.0);
+    assert_eq!(o.pck_001, 1.0);
+    // Every landmark walked 2 cm along the body surface.
+    let ds = Dataset::open(&tmp.path().join("synth")).unwrap();
+    let moved = tmp.path().join("moved");
+    std::fs::create_dir_all(&moved).unwrap();
+    for s in &ds.samples {
+        let mesh = s.load_mesh().unwrap();
+        let bvh = bodymark_mesh::bvh::Bvh::new(&mesh);
+        let walker = SurfaceWalker::new(&mesh);
+        let mut file = s.load_truth().unwrap();
+        for (i, rec) in file.landmarks.iter_mut().enumerate() {
+            let hit = bvh.closest_point(DVec3::from_array(rec.position));
+            let f = hit.point.face as usize;
+            let [x, y, _] = mesh.triangle(f);
+            let u = (y - x).normalize();
+            let v = mesh.face_normal(f).cross(u);
+            // The resampled bodies have a few tiny holes: turn until the walk misses them.
+            let end = (0..12)
+                .map(|k| {
+                    let a = 1.3 * i as f64 + 0.5 * k as f64;
+                    walker
+                        .walk(&hit.point, u * a.cos() + v * a.sin(), 0.02)
+                        .unwrap()
+                })
+                .find(|e| !e.hit_boundary)
+                .unwrap_or_else(|| panic!("{} {}: every walk hit a hole", s.stem, rec.name));
+            rec.position = end.position.to_array();
+        }
+        file.write(&moved.join(format!("{}.landmarks.json", s.stem)), false)
+            .unwrap();
+    }
+    ok(&bodymark(
+        &[
+            "eval",
+            "--truth",
+            "synth",
+            "--pred",
+            "moved",
+            "--report",
+            "moved-rep",
+            "-q",
+        ],
+        tmp.path(),
+    ));
+    let r = Report::read(&tmp.path().join("moved-rep")).unwrap();
+    let g = overall(&r, 0).geodesic_mm.unwrap();
+    eprintln!("synthetic bodies, landmarks walked 20 mm: geodesic error {g:?}");
+    assert!((g.mean - 20.0).abs() <= 1.0, "mean {} mm", g.mean);
+    assert!(g.median > 19.0 && g.max < 21.0, "{g:?}");
+}
+
 #[test]
 fn dataset_helpers_see_the_fixture() {
     let tmp = tempfile::tempdir().unwrap();

@@ -144,21 +144,97 @@ pub fn cross_validate(
     }
     ds.validate(true)?;
     let folds = make_folds(ds, options)?;
+    let sizes: Vec<String> = folds.iter().map(|(_, t)| t.len().to_string()).collect();
+    let protocol = if options.use_splits {
+        format!(
+            "trained on the {} samples of split 'train', tested on the {} samples of split 'test' (dataset.json); training seed {}",
+            folds[0].0.len(),
+            folds[0].1.len(),
+            options.train.seed
+        )
+    } else {
+        format!(
+            "{}-fold leave-subjects-out cross-validation over {} subjects (fold seed {}, training seed {}); test folds of {} samples; every sample is tested once",
+            folds.len(),
+            ds.subjects().len(),
+            options.seed,
+            options.train.seed,
+            sizes.join(", ")
+        )
+    };
+    let folds: Vec<(Dataset, Vec<usize>)> = folds
+        .into_iter()
+        .map(|(train, test)| (ds.subset(&train), test))
+        .collect();
+    run_folds(ds, folds, methods, options, protocol, progress)
+}
+
+/// Train every method on `train` and score it on every sample of `test` (a held-out test
+/// set from other subjects, e.g. another `bodymark synth` seed).
+///
+/// # Errors
+/// Dataset problems (listed together), training errors.
+pub fn train_test(
+    train: &Dataset,
+    test: &Dataset,
+    methods: &[&'static Method],
+    options: &CvOptions,
+    progress: &(dyn Fn(CvEvent) + Sync),
+) -> Result<CrossValidation> {
+    if methods.is_empty() {
+        return Err(Error::Invalid("no method given: pass --method NAME".into()));
+    }
+    train.validate(true)?;
+    test.validate(true)?;
+    let train_subjects: BTreeSet<String> = train.subjects().into_iter().collect();
+    let shared = test
+        .subjects()
+        .iter()
+        .filter(|s| train_subjects.contains(*s))
+        .count();
+    let protocol = format!(
+        "trained on the {} samples ({} subjects) of {}, tested on the {} samples ({} subjects) of {}; {shared} subjects in both; training seed {}",
+        train.len(),
+        train.subjects().len(),
+        train.root.display(),
+        test.len(),
+        test.subjects().len(),
+        test.root.display(),
+        options.train.seed
+    );
+    let all: Vec<usize> = (0..test.len()).collect();
+    run_folds(
+        test,
+        vec![(train.clone(), all)],
+        methods,
+        options,
+        protocol,
+        progress,
+    )
+}
+
+fn run_folds(
+    ds: &Dataset,
+    folds: Vec<(Dataset, Vec<usize>)>,
+    methods: &[&'static Method],
+    options: &CvOptions,
+    protocol: String,
+    progress: &(dyn Fn(CvEvent) + Sync),
+) -> Result<CrossValidation> {
     let names: Vec<&'static str> = options.train.landmarks.clone();
     let mut scores: Vec<Vec<SampleScore>> = vec![Vec::new(); methods.len()];
     let mut failed: Vec<Vec<(String, String)>> = vec![Vec::new(); methods.len()];
     let mut train_times: Vec<Vec<(String, f64)>> = vec![Vec::new(); methods.len()];
     let mut geodesic = String::new();
     let mut tested = Vec::new();
-    for (k, (train, test)) in folds.iter().enumerate() {
-        let train_ds = ds.subset(train);
+    for (k, (train_ds, test)) in folds.iter().enumerate() {
         let mut models = Vec::new();
         for (m, method) in methods.iter().enumerate() {
             progress(CvEvent::Training {
                 method: method.name.to_string(),
                 fold: k,
             });
-            let (model, secs) = landmarker_for(method, &train_ds, &options.train)?;
+            let (model, secs) = landmarker_for(method, train_ds, &options.train)?;
             if let Some(s) = secs {
                 train_times[m].push(("train".to_string(), s));
             }
@@ -251,24 +327,6 @@ pub fn cross_validate(
         .flat_map(|m| m.per_sample.iter().map(|s| s.units.as_str().to_string()))
         .collect();
     dataset.units = units.into_iter().collect();
-    let protocol = if options.use_splits {
-        format!(
-            "trained on the {} samples of split 'train', tested on the {} samples of split 'test' (dataset.json); training seed {}",
-            folds[0].0.len(),
-            folds[0].1.len(),
-            options.train.seed
-        )
-    } else {
-        let sizes: Vec<String> = folds.iter().map(|(_, t)| t.len().to_string()).collect();
-        format!(
-            "{}-fold leave-subjects-out cross-validation over {} subjects (fold seed {}, training seed {}); test folds of {} samples; every sample is tested once",
-            folds.len(),
-            ds.subjects().len(),
-            options.seed,
-            options.train.seed,
-            sizes.join(", ")
-        )
-    };
     Ok(CrossValidation {
         models,
         protocol,

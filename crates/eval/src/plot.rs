@@ -203,7 +203,7 @@ fn draw<DB: DrawingBackend>(
     if text && !curves.is_empty() {
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::UpperLeft)
             .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
             .label_font((FONT, 15))

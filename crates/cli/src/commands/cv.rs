@@ -5,7 +5,7 @@ use super::train::{parse_setting, train_options};
 use super::Global;
 use anyhow::Context;
 use bodymark_data::dataset::Dataset;
-use bodymark_eval::cv::{cross_validate, CvEvent, CvOptions};
+use bodymark_eval::cv::{cross_validate, train_test, CvEvent, CvOptions};
 use bodymark_eval::geodesic::GeodesicMethod;
 use bodymark_eval::metrics::ScoreOptions;
 use bodymark_eval::report::Report;
@@ -17,12 +17,14 @@ use std::path::PathBuf;
 /// Splits the subjects of DIR into K folds (no subject in two folds), and for each fold
 /// trains every METHOD on the other folds (rule-based methods use their built-in model),
 /// predicts the fold's meshes and scores them; every sample is tested once. With
-/// --use-splits, trains on the dataset's `train` split and tests on `test` instead. Writes
-/// the same report as `bodymark eval`, with training time per fold.
+/// --use-splits, trains on the dataset's `train` split and tests on `test` instead; with
+/// --train-data, trains on another dataset and tests on all of DIR. Writes the same report
+/// as `bodymark eval`, with training time per fold.
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Examples:\n  \
     bodymark cv --method template-nn --data shrec07/ --folds 5 --report cv/\n  \
-    bodymark cv --method random-vertex,template-nn --data synth/ --use-splits --report baselines/")]
+    bodymark cv --method random-vertex,template-nn --data synth/ --use-splits --report baselines/\n  \
+    bodymark cv --method random-vertex,template-nn --train-data train/ --data test/ --report r/")]
 pub struct Args {
     /// Method(s) to evaluate: repeat, or separate with commas.
     #[arg(long, value_name = "M", required = true, value_delimiter = ',')]
@@ -34,8 +36,12 @@ pub struct Args {
     #[arg(long, value_name = "K", default_value_t = 5)]
     pub folds: usize,
     /// Use the dataset.json splits (train on `train`, test on `test`) instead of folds.
-    #[arg(long, conflicts_with = "folds")]
+    #[arg(long, conflicts_with_all = ["folds", "train_data"])]
     pub use_splits: bool,
+    /// Train on this dataset instead and test on every sample of --data (a held-out test
+    /// set, e.g. another `bodymark synth` seed).
+    #[arg(long, value_name = "DIR", conflicts_with = "folds")]
+    pub train_data: Option<PathBuf>,
     /// Where to write the report.
     #[arg(long, value_name = "OUT_DIR")]
     pub report: PathBuf,
@@ -92,13 +98,26 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         ds.len()
     };
     let bar = progress_bar(total as u64, "cv", g);
-    let cv = cross_validate(&ds, &methods, &options, &|e| match e {
+    let on_event = |e: CvEvent| match e {
         CvEvent::Training { method, fold } => {
             bar.set_message(format!("training {method} (fold {})", fold + 1))
         }
         CvEvent::Scored => bar.inc(1),
-    })
-    .with_context(|| format!("cross-validating on {}", args.data.display()))?;
+    };
+    let cv = match &args.train_data {
+        Some(train_dir) => {
+            let train = Dataset::open(train_dir)?;
+            train_test(&train, &ds, &methods, &options, &on_event).with_context(|| {
+                format!(
+                    "training on {} and testing on {}",
+                    train_dir.display(),
+                    args.data.display()
+                )
+            })?
+        }
+        None => cross_validate(&ds, &methods, &options, &on_event)
+            .with_context(|| format!("cross-validating on {}", args.data.display()))?,
+    };
     bar.finish_and_clear();
     let title = args
         .title
