@@ -103,7 +103,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 &mk,
                 &opts(vec![View::Front], 150, 260, Some(bname.clone()), false),
             )?;
-            let r = 0.11 * stature / 1.7;
+            let r = 0.2 * stature / 1.7;
             let sub = crop(mesh, x, r);
             let close = render(
                 &sub,

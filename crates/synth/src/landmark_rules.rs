@@ -60,7 +60,7 @@ pub const RULES: [(&str, &str); 26] = [
     ("wrist_l", "Stylion: from the wrist joint centre (wrist.L head), along the thumb-side direction (towards the thumb base finger1-1.L, perpendicular to the forearm), the first skin hit: the radial styloid."),
     ("knuckle_l", "Metacarpale III: from the third finger's MCP joint (finger3-1.L head), along the back-of-hand normal (pointing laterally in the rest A-pose, palms face medially), the first skin hit."),
     ("fingertip_l", "Dactylion: the hand skin vertex furthest along the middle finger's distal phalanx (finger3-3.L) within 1.5 cm of its axis."),
-    ("waist_l", "Natural waist, lateral: the torso level (chest/abdomen/pelvis skin between the hip joints' height + 8 cm and the nipples) where the torso's half-width is smallest; the most lateral torso skin vertex within ±6 mm of that level."),
+    ("waist_l", "Natural waist, lateral: the level between 2 cm below and 14 cm above the navel (× stature / 1.7 m) where the body without the arms is narrowest (smallest half-width, 2 mm steps, ±6 mm slabs); the most lateral skin vertex within ±6 mm of that level."),
     ("iliocristale_l", "Iliocristale: the most lateral torso (abdomen/pelvis) skin vertex within ±6 mm of the hip joint height + 0.085 × stature (the adult ratio of iliac crest to hip joint height, ANSUR II): the top of the iliac crest on the lateral midline."),
     ("hip_l", "Trochanterion: the most lateral thigh/pelvis skin vertex within ±1 cm of 1.5 cm below the hip joint centre (upperleg01.L head): the greater trochanter."),
     ("knee_l", "Mid-patella: from 1.5 cm above the knee joint centre (lowerleg01.L head, along the thigh), straight forward (−Y), the first skin hit."),
@@ -352,10 +352,10 @@ impl<'a> Ctx<'a> {
                 Anchor::vertex(self.argmax(&c, |v| (p[v] - h).dot(d)) as u32)
             }
             "waist_l" => {
-                let hz = self.head("upperleg01.L").z;
-                let top = p[self.m.skin.of_hm08[8434] as usize].z;
-                let torso = self
-                    .verts(|v| self.in_parts(v, &["chest", "abdomen", "pelvis"]) && p[v].x > 0.0);
+                let navel = p[self.rule("navel").v[0] as usize].z;
+                let scale = self.stature / 1.7;
+                let arms = ["upper_arm_l", "forearm_l", "hand_l"];
+                let torso = self.verts(|v| p[v].x > 0.0 && !self.in_parts(v, &arms));
                 let width_at = |z: f64| {
                     torso
                         .iter()
@@ -363,9 +363,9 @@ impl<'a> Ctx<'a> {
                         .map(|&v| p[v].x)
                         .fold(f64::MIN, f64::max)
                 };
-                let mut best = (f64::MAX, hz);
-                let mut z = hz + 0.08;
-                while z < top {
+                let mut best = (f64::MAX, navel);
+                let mut z = navel - 0.02 * scale;
+                while z < navel + 0.14 * scale {
                     let w = width_at(z);
                     if w > 0.0 && w < best.0 {
                         best = (w, z);

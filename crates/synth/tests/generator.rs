@@ -37,6 +37,16 @@ fn components(m: &Mesh) -> usize {
     (0..n).filter(|&v| find(&mut p, v) == v).count()
 }
 
+fn surface_distance(m: &Mesh, x: DVec3) -> f64 {
+    (0..m.face_count())
+        .map(|f| {
+            let [a, b, c] = m.triangle(f);
+            let (q, _) = bodymark_synth::landmark_rules::closest_point_triangle(x, a, b, c);
+            (q - x).length()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 #[test]
 fn samples_are_deterministic_and_carry_all_ground_truth() {
     let Some(m) = common::model() else { return };
@@ -148,6 +158,11 @@ fn augmentation_keeps_landmarks_on_the_mesh() {
         );
         for (name, sp, x) in &s.landmarks {
             assert!((s.mesh.point_at(sp) - *x).length() * scale < 1e-9, "{name}");
+            // independent check: brute-force distance to the whole surface, in metres
+            assert!(
+                surface_distance(&s.mesh, *x) * scale < 1e-3,
+                "{name} is off the surface"
+            );
         }
         // rotation and units preserve distances between landmarks up to the noise
         let d = |v: &[(&str, bodymark_mesh::SurfacePoint, DVec3)], a: &str, b: &str| {
