@@ -1,12 +1,252 @@
-//! `bodymark segment`.
+//! `bodymark segment`: the 14 body parts of a mesh, its body frame and skeleton.
 
 use super::Global;
+use anyhow::{bail, Context};
+use bodymark_data::catalog::{PARTS14, PARTS8};
+use bodymark_data::format::PartsFile;
+use bodymark_mesh::Mesh;
+use bodymark_segment::{Segmentation, Segmenter};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Which label set to write.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LabelSet {
+    /// The 14 segments, left and right apart.
+    Parts14,
+    /// The 8 symmetric labels.
+    Parts8,
+}
 
 /// Arguments of `bodymark segment`.
+///
+/// Segments MESH (any orientation, units and triangulation) into head, torso and the left and
+/// right upper arm, forearm, hand, thigh, shank and foot, and finds its body frame (up, front,
+/// subject's left) from the kinematic skeleton. Writes per-vertex labels as a .parts.json
+/// file; warnings (no feet, merged limbs, feet that disagree, not a body) go to stderr.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+#[command(after_help = "Examples:\n  \
+    bodymark segment scan.ply -o scan.parts.json --render scan-parts.png\n  \
+    bodymark segment scan.ply --frame scan.frame.json --labels parts8\n  \
+    bodymark --threads 1 segment body.ply -o /tmp/b.parts.json --force --repeat 20   (timing)")]
+pub struct Args {
+    /// The mesh (.ply, .obj, .off, .stl, optionally gzip-compressed).
+    pub mesh: PathBuf,
+    /// Output labels [default: MESH_STEM.parts.json beside the mesh].
+    #[arg(short, long, value_name = "OUT.parts.json")]
+    pub output: Option<PathBuf>,
+    /// Label set to write.
+    #[arg(long, value_enum, default_value = "parts14")]
+    pub labels: LabelSet,
+    /// Also draw the segmentation (front, side, back in the body frame) to this PNG.
+    #[arg(long, value_name = "OUT.png")]
+    pub render: Option<PathBuf>,
+    /// Also write the body frame, skeleton, confidence and warnings as JSON.
+    #[arg(long, value_name = "OUT.json")]
+    pub frame: Option<PathBuf>,
+    /// A segmentation model from `bodymark train --method segment` [default: built in].
+    #[arg(long, value_name = "MODEL")]
+    pub model: Option<PathBuf>,
+    /// Vertices of the working mesh [default: the model's, 2048].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(200..=50000))]
+    pub working_vertices: Option<u32>,
+    /// Run the segmentation this many times and print the median time of each stage (the
+    /// outputs are written once).
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub repeat: u32,
+    /// Replace output files that exist.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Load the segmenter: a model file or the built-in one, with an optional working size.
+pub(crate) fn load_segmenter(
+    model: Option<&Path>,
+    working: Option<u32>,
+) -> anyhow::Result<Segmenter> {
+    let mut seg = match model {
+        Some(p) => Segmenter::read(p)?,
+        None => Segmenter::default_model().context("the built-in segmentation model")?,
+    };
+    if let Some(n) = working {
+        let mut o = seg.options().clone();
+        o.working_vertices = n as usize;
+        seg.set_options(o);
+    }
+    Ok(seg)
+}
+
+/// Refuse to overwrite unless forced.
+pub(crate) fn check_new(path: &Path, force: bool) -> anyhow::Result<()> {
+    if path.exists() && !force {
+        bail!(
+            "{}: file exists; refusing to overwrite it (pass --force to replace it)",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+/// Print warnings and the confidence to stderr.
+pub(crate) fn report(mesh_path: &Path, r: &Segmentation, g: &Global) {
+    for w in &r.warnings {
+        log::warn!("{}: {w}", mesh_path.display());
+    }
+    if !g.quiet && (r.confidence.segmentation < 0.5 || r.confidence.frame < 0.5) {
+        eprintln!(
+            "warning: {}: low confidence (segmentation {:.2}, frame {:.2}); check the result",
+            mesh_path.display(),
+            r.confidence.segmentation,
+            r.confidence.frame
+        );
+    }
+}
+
+/// The frame/skeleton/confidence JSON written by `--frame`.
+pub(crate) fn frame_json(r: &Segmentation, mesh_path: &Path) -> serde_json::Value {
+    let (rot, t) = r.frame.aligning_transform();
+    let rows = [rot.row(0), rot.row(1), rot.row(2)].map(|v| v.to_array());
+    serde_json::json!({
+        "mesh": mesh_path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+        "frame": r.frame,
+        "aligning_transform": {
+            "note": "p' = R p + t moves the body into its frame: +X = subject's left, -Y = front, +Z = up, origin at the hips",
+            "rotation_rows": rows,
+            "translation": t.to_array(),
+        },
+        "confidence": r.confidence,
+        "warnings": r.warnings,
+        "warning_messages": r.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
+        "skeleton": r.skeleton,
+        "timings": r.timings,
+    })
+}
+
+/// Draw the parts in the body frame.
+pub(crate) fn render_parts(
+    mesh: &Mesh,
+    r: &Segmentation,
+    title: &str,
+    out: &Path,
+    force: bool,
+) -> anyhow::Result<()> {
+    use bodymark_render::{Coloring, RenderOptions, Renderer, View};
+    let coloring = Coloring::Parts {
+        labels: r.parts14.clone(),
+        names: PARTS14.iter().map(|s| s.to_string()).collect(),
+    };
+    let opts = RenderOptions {
+        views: vec![View::Front, View::Left, View::Back],
+        up: Some(r.frame.up),
+        front: Some(r.frame.front),
+        title: Some(title.to_string()),
+        ..Default::default()
+    };
+    let image = Renderer::new(mesh, &coloring, &opts)
+        .with_context(|| format!("cannot draw {title}"))?
+        .render(&[])?;
+    bodymark_data::format::write_bytes(out, &image.to_png()?, force)?;
+    Ok(())
+}
 
 /// Run `bodymark segment`.
-pub fn run(_args: Args, _g: &Global) -> anyhow::Result<()> {
-    anyhow::bail!("`bodymark segment` is not available in this build yet")
+pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
+    let out = args
+        .output
+        .clone()
+        .unwrap_or_else(|| bodymark_data::format::parts_path(&args.mesh));
+    check_new(&out, args.force)?;
+    for p in [&args.render, &args.frame].into_iter().flatten() {
+        check_new(p, args.force)?;
+    }
+    let mesh = bodymark_mesh::io::read(&args.mesh)?;
+    let seg = load_segmenter(args.model.as_deref(), args.working_vertices)?;
+    let mut runs: Vec<(f64, Vec<(String, f64)>)> = Vec::new();
+    let mut result = None;
+    for _ in 0..args.repeat {
+        let t = Instant::now();
+        let r = seg
+            .segment(&mesh)
+            .with_context(|| format!("cannot segment {}", args.mesh.display()))?;
+        let total = t.elapsed().as_secs_f64();
+        runs.push((
+            total,
+            r.timings
+                .iter()
+                .map(|t| (t.stage.clone(), t.seconds))
+                .collect(),
+        ));
+        result = Some(r);
+    }
+    let r = result.expect("at least one run");
+    report(&args.mesh, &r, g);
+    let (names, labels): (Vec<String>, Vec<i32>) = match args.labels {
+        LabelSet::Parts14 => (
+            PARTS14.iter().map(|s| s.to_string()).collect(),
+            r.parts14.clone(),
+        ),
+        LabelSet::Parts8 => (
+            PARTS8.iter().map(|s| s.to_string()).collect(),
+            r.parts8.clone(),
+        ),
+    };
+    let file = PartsFile {
+        mesh: args
+            .mesh
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        parts: names,
+        labels,
+    };
+    file.write(&out, args.force)?;
+    if let Some(p) = &args.frame {
+        let v = frame_json(&r, &args.mesh);
+        bodymark_data::format::write_json(p, &v, args.force)?;
+    }
+    if let Some(p) = &args.render {
+        render_parts(&mesh, &r, &file.mesh, p, args.force)?;
+    }
+    if !g.quiet {
+        println!(
+            "wrote {} ({} vertices; confidence: segmentation {:.2}, frame {:.2}; {} warning{})",
+            out.display(),
+            mesh.vertex_count(),
+            r.confidence.segmentation,
+            r.confidence.frame,
+            r.warnings.len(),
+            if r.warnings.len() == 1 { "" } else { "s" }
+        );
+        println!(
+            "frame: up {:.3?}  front {:.3?}  left {:.3?}",
+            r.frame.up.to_array(),
+            r.frame.front.to_array(),
+            r.frame.left.to_array()
+        );
+        if args.repeat > 1 {
+            let median = |mut v: Vec<f64>| {
+                v.sort_by(|a, b| a.total_cmp(b));
+                v[v.len() / 2]
+            };
+            println!(
+                "timing over {} runs ({} threads), median seconds:",
+                runs.len(),
+                rayon::current_num_threads()
+            );
+            for (k, (stage, _)) in runs[0].1.iter().enumerate() {
+                let m = median(
+                    runs.iter()
+                        .map(|r| r.1.get(k).map(|x| x.1).unwrap_or(0.0))
+                        .collect(),
+                );
+                println!("  {stage:<20} {m:.4}");
+            }
+            println!(
+                "  {:<20} {:.4}",
+                "total",
+                median(runs.iter().map(|r| r.0).collect())
+            );
+        }
+    }
+    Ok(())
 }
