@@ -57,5 +57,5 @@ pub mod working;
 
 pub use error::{Error, Result};
 pub use segmenter::{ModelHeader, SegmentOptions, Segmenter, TrainingInfo, MODEL_VERSION};
-pub use train::{train, train_meshes, LabelledMesh, TrainOptions};
+pub use train::{train, train_many, train_meshes, LabelledMesh, TrainOptions};
 pub use types::*;

@@ -295,6 +295,132 @@ pub fn train_meshes(
     ))
 }
 
+/// The keys [`TrainOptions::from_settings`] understands, with what they set.
+pub const SETTINGS: &[(&str, &str)] = &[
+    ("rounds", "boosting rounds (default 120)"),
+    ("learning_rate", "shrinkage of every leaf (default 0.15)"),
+    ("max_depth", "largest tree depth (default 6)"),
+    ("subsample", "fraction of rows per round (default 0.5)"),
+    ("bins", "histogram bins per feature, 2 … 256 (default 64)"),
+    ("lambda", "L2 regularisation of the leaves (default 1)"),
+    (
+        "rows_per_mesh",
+        "vertices drawn per training mesh (default 700)",
+    ),
+    (
+        "boundary_boost",
+        "how much more often part-boundary vertices are drawn (default 3)",
+    ),
+    (
+        "working_vertices",
+        "vertices of the working mesh (default 2048)",
+    ),
+    (
+        "smoothness",
+        "MRF boundary weight stored in the model (default 1)",
+    ),
+    (
+        "eigenpairs",
+        "Laplace–Beltrami eigenpairs for HKS/WKS (default 40)",
+    ),
+];
+
+impl TrainOptions {
+    /// Defaults with the seed and `KEY=VALUE` settings of `bodymark train --set` applied
+    /// (keys: [`SETTINGS`]).
+    ///
+    /// # Errors
+    /// [`Error::Training`] naming an unknown key or a value of the wrong type or range.
+    pub fn from_settings<'a>(
+        seed: u64,
+        settings: impl IntoIterator<Item = (&'a String, &'a serde_json::Value)>,
+    ) -> Result<TrainOptions> {
+        let mut o = TrainOptions {
+            seed,
+            ..TrainOptions::default()
+        };
+        o.gbdt.seed = seed.wrapping_add(7);
+        for (k, v) in settings {
+            let num = || {
+                v.as_f64()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| Error::Training(format!("setting {k}={v}: expected a number")))
+            };
+            let int = |lo: u64, hi: u64| {
+                v.as_u64().filter(|x| (lo..=hi).contains(x)).ok_or_else(|| {
+                    Error::Training(format!(
+                        "setting {k}={v}: expected a whole number from {lo} to {hi}"
+                    ))
+                })
+            };
+            let positive = |x: f64| {
+                if x > 0.0 {
+                    Ok(x)
+                } else {
+                    Err(Error::Training(format!(
+                        "setting {k}={v}: must be positive"
+                    )))
+                }
+            };
+            match k.as_str() {
+                "rounds" => o.gbdt.rounds = int(1, 10_000)? as usize,
+                "learning_rate" => o.gbdt.learning_rate = positive(num()?)? as f32,
+                "max_depth" => o.gbdt.max_depth = int(1, 12)? as usize,
+                "subsample" => {
+                    let x = positive(num()?)?;
+                    if x > 1.0 {
+                        return Err(Error::Training(format!(
+                            "setting {k}={v}: must be in (0, 1]"
+                        )));
+                    }
+                    o.gbdt.subsample = x as f32;
+                }
+                "bins" => o.gbdt.bins = int(2, 256)? as usize,
+                "lambda" => o.gbdt.lambda = num()?.max(0.0) as f32,
+                "rows_per_mesh" => o.rows_per_mesh = int(1, 1_000_000)? as usize,
+                "boundary_boost" => o.boundary_boost = positive(num()?)?,
+                "working_vertices" => o.segment.working_vertices = int(200, 50_000)? as usize,
+                "smoothness" => o.segment.mrf.smoothness = num()?.max(0.0),
+                "eigenpairs" => o.features.eigenpairs = int(8, 300)? as usize,
+                _ => {
+                    return Err(Error::Training(format!(
+                        "unknown setting '{k}' for the segment method; known: {}",
+                        SETTINGS.iter().map(|s| s.0).collect::<Vec<_>>().join(", ")
+                    )))
+                }
+            }
+        }
+        Ok(o)
+    }
+}
+
+/// Train on the labelled samples of several dataset directories together (e.g. one
+/// `bodymark synth` directory per resolution).
+///
+/// # Errors
+/// Reading errors naming the sample, or as [`train_meshes`].
+pub fn train_many(datasets: &[Dataset], opts: &TrainOptions) -> Result<Segmenter> {
+    let mut samples = Vec::new();
+    for (i, ds) in datasets.iter().enumerate() {
+        let part: Vec<LabelledMesh> = ds
+            .samples
+            .par_iter()
+            .map(load_sample)
+            .collect::<Result<_>>()?;
+        // Subjects are named per directory: two directories made with other seeds hold other
+        // people even when their subject ids coincide.
+        samples.extend(part.into_iter().map(|mut s| {
+            s.subject = format!("{i}/{}", s.subject);
+            s
+        }));
+    }
+    if samples.is_empty() {
+        return Err(Error::Training("no samples to train on".into()));
+    }
+    let names: Vec<String> = datasets.iter().map(|d| d.name()).collect();
+    train_meshes(&samples, &names.join("+"), opts)
+}
+
 /// Train on the samples of a dataset directory that have `.parts.json` labels (all of them,
 /// or those listed in `indices`).
 ///

@@ -13,17 +13,23 @@ use std::time::Instant;
 ///
 /// Trains METHOD on the meshes of DIR that have ground truth (STEM.landmarks.json) and writes
 /// the model to -o. Training is deterministic for a seed.
+///
+/// `--method segment` trains the body-part segmenter instead (`bodymark segment --model`) on
+/// the meshes' part labels (STEM.parts.json); it takes `--data` several times to train on
+/// several directories together (e.g. one `bodymark synth` directory per resolution).
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Examples:\n  \
     bodymark train --method template-nn --data train/ -o template.bmm\n  \
-    bodymark train --method template-nn --data synth/ --split train --landmarks seed17 --set icp=10 -o t.bmm")]
+    bodymark train --method template-nn --data synth/ --split train --landmarks seed17 --set icp=10 -o t.bmm\n  \
+    bodymark train --method segment --data synth-2k/ --data synth-9k/ --set rounds=80 -o parts.bmseg")]
 pub struct Args {
-    /// The method to train (see `bodymark methods`).
+    /// The method to train (see `bodymark methods`), or `segment` for the body-part segmenter.
     #[arg(long, value_name = "M")]
     pub method: String,
-    /// The dataset directory (meshes with .landmarks.json sidecars, optional dataset.json).
-    #[arg(long, value_name = "DIR")]
-    pub data: PathBuf,
+    /// The dataset directory (meshes with .landmarks.json sidecars, optional dataset.json);
+    /// `--method segment` accepts several.
+    #[arg(long, value_name = "DIR", required = true)]
+    pub data: Vec<PathBuf>,
     /// The landmarks to learn: a set (all, seed17, seed16, seed8) or a comma-separated list.
     #[arg(long, value_name = "SET", default_value = "all")]
     pub landmarks: String,
@@ -74,8 +80,89 @@ pub(crate) fn train_options(
     })
 }
 
+/// `bodymark train --method segment`: the body-part segmenter of `bodymark segment`.
+fn run_segment(args: &Args, g: &Global) -> anyhow::Result<()> {
+    if args.output.exists() && !args.force {
+        bail!(
+            "{}: exists; pass --force to replace it or choose another -o",
+            args.output.display()
+        );
+    }
+    if args.landmarks != "all" {
+        bail!("--landmarks does not apply to --method segment (it learns the body parts)");
+    }
+    let options = bodymark_segment::TrainOptions::from_settings(
+        args.seed,
+        args.settings.iter().map(|(k, v)| (k, v)),
+    )
+    .context("--set")?;
+    let mut sets = Vec::new();
+    for dir in &args.data {
+        let mut ds = Dataset::open(dir)?;
+        if let Some(split) = &args.split {
+            let idx = ds.split_named(split);
+            if idx.is_empty() {
+                bail!(
+                    "{}: no sample has split '{split}' in dataset.json",
+                    dir.display()
+                );
+            }
+            ds = ds.subset(&idx);
+        }
+        ds.validate(false)?;
+        if let Some(s) = ds.samples.iter().find(|s| s.parts_path.is_none()) {
+            bail!(
+                "{}: no part labels ({}.parts.json is missing); --method segment trains on .parts.json labels, as `bodymark synth` writes them",
+                s.mesh_path.display(),
+                s.stem
+            );
+        }
+        sets.push(ds);
+    }
+    let start = Instant::now();
+    let seg = bodymark_segment::train_many(&sets, &options).with_context(|| {
+        format!(
+            "training the segmenter on {}",
+            args.data
+                .iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    })?;
+    let seconds = start.elapsed().as_secs_f64();
+    seg.write(&args.output, args.force)?;
+    if !g.quiet {
+        let size = std::fs::metadata(&args.output)
+            .map(|m| m.len())
+            .unwrap_or(0);
+        let t = &seg.header().training;
+        println!(
+            "trained segment on {} meshes ({} subjects, {} rows) of {} in {seconds:.1} s -> {} ({:.1} KiB)",
+            t.samples,
+            t.subjects,
+            t.rows,
+            t.dataset,
+            args.output.display(),
+            size as f64 / 1024.0
+        );
+    }
+    Ok(())
+}
+
 /// Run `bodymark train`.
 pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
+    if args.method == "segment" {
+        return run_segment(&args, g);
+    }
+    if args.data.len() != 1 {
+        bail!(
+            "--data: method '{}' trains on one dataset directory ({} given)",
+            args.method,
+            args.data.len()
+        );
+    }
+    let data = &args.data[0];
     let method = bodymark_landmark::method(&args.method)?;
     let Some(train) = method.train else {
         bail!(
@@ -91,13 +178,13 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         );
     }
     let options = train_options(&args.landmarks, args.seed, &args.settings, g.progress())?;
-    let mut ds = Dataset::open(&args.data)?;
+    let mut ds = Dataset::open(data)?;
     if let Some(split) = &args.split {
         let idx = ds.split_named(split);
         if idx.is_empty() {
             bail!(
                 "{}: no sample has split '{split}' in dataset.json",
-                args.data.display()
+                data.display()
             );
         }
         ds = ds.subset(&idx);
@@ -105,7 +192,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     ds.validate(true)?;
     let start = Instant::now();
     let model = train(&ds, &options)
-        .with_context(|| format!("training '{}' on {}", method.name, args.data.display()))?;
+        .with_context(|| format!("training '{}' on {}", method.name, data.display()))?;
     let seconds = start.elapsed().as_secs_f64();
     let mut file = model.to_model()?;
     file.header.training.seconds = seconds;

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Trains the default segmentation model that `Segmenter::default_model()` embeds
+# (crates/segment/models/segment-default.bmseg), from synthetic bodies only.
+#
+#   scripts/fetch-assets.sh                         # once: the CC0 body assets
+#   cargo build --release -p bodymark
+#   crates/segment/models/train-default.sh          # a few minutes on 2 cores
+#
+# `bodymark synth --vertices K` makes one resolution per directory, so the script makes ten
+# directories (five resolutions from 1.2k to 15k vertices, each with and without scanner
+# holes; all pose families; random rotations; every directory its own seed, so its own
+# subjects) and trains on all of them with one `bodymark train --method segment` command.
+# Seeds 101-110 are training seeds; the evaluation in reports/segment uses other seeds.
+set -euo pipefail
+cd "$(dirname "$0")/../../.."
+BODYMARK="${BODYMARK:-target/release/bodymark}"
+OUT="${1:-crates/segment/models/segment-default.bmseg}"
+WORK="$(mktemp -d)"
+trap 'rm -rf "$WORK"' EXIT
+seed=101
+data=()
+for k in 1200 2500 5000 9000 15000; do
+    "$BODYMARK" --quiet synth --count 16 --seed "$seed" --vertices "$k" --augment rotate --out "$WORK/v$k"
+    "$BODYMARK" --quiet synth --count 8 --seed $((seed + 1)) --vertices "$k" --augment rotate,holes --out "$WORK/v$k-holes"
+    data+=(--data "$WORK/v$k" --data "$WORK/v$k-holes")
+    seed=$((seed + 2))
+done
+"$BODYMARK" train --method segment "${data[@]}" --seed 0 --set rounds=80 -o "$OUT" --force
