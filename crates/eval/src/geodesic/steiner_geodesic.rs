@@ -42,6 +42,10 @@ impl Default for SteinerOptions {
 }
 
 const NO_PRED: u32 = u32::MAX;
+/// Graph paths up to this much longer than the shortest are straightened too.
+const SLACK: f64 = 0.25;
+/// At most this many graph paths are straightened per target.
+const MAX_CANDIDATES: usize = 8;
 const FROM_SOURCE: u32 = u32::MAX - 1;
 
 #[derive(Clone, Copy, PartialEq)]
@@ -169,13 +173,18 @@ impl<'m> SteinerGeodesicSolver<'m> {
         Ok(())
     }
 
-    /// Dijkstra from `source`. With targets, stops once none can improve and returns, per
-    /// target, `(graph distance, last graph node or FROM_SOURCE)`; without, runs to the end.
+    /// Dijkstra from `source`. With targets, runs until no node within `1 + SLACK` times the
+    /// farthest target's distance is left and returns, per target, every candidate
+    /// `(graph distance, last graph node or FROM_SOURCE)` found (one per boundary node of the
+    /// target's faces): graph paths that end on different sides of the target may belong to
+    /// different homotopy classes, and straightening picks the shortest. Without targets,
+    /// runs to the end.
+    #[allow(clippy::type_complexity)]
     fn dijkstra(
         &self,
         source: &SurfacePoint,
         targets: &[SurfacePoint],
-    ) -> (Vec<f64>, Vec<u32>, Vec<(f64, u32)>) {
+    ) -> (Vec<f64>, Vec<u32>, Vec<Vec<(f64, u32)>>) {
         let n = self.node_count();
         let mut dist = vec![f64::INFINITY; n];
         let mut pred = vec![NO_PRED; n];
@@ -198,17 +207,19 @@ impl<'m> SteinerGeodesicSolver<'m> {
         // Targets: their positions, the faces they lie in, direct distances.
         let tpos: Vec<DVec3> = targets.iter().map(|t| self.mesh.point_at(t)).collect();
         let mut by_face: HashMap<u32, Vec<usize>> = HashMap::new();
-        let mut best: Vec<(f64, u32)> = vec![(f64::INFINITY, NO_PRED); targets.len()];
+        let mut best: Vec<f64> = vec![f64::INFINITY; targets.len()];
+        let mut cands: Vec<Vec<(f64, u32)>> = vec![Vec::new(); targets.len()];
         for (i, t) in targets.iter().enumerate() {
             let tf = self.topo.faces_of_point(self.mesh, t);
             if tf.iter().any(|f| source_faces.contains(f)) {
-                best[i] = ((tpos[i] - sp).length(), FROM_SOURCE);
+                best[i] = (tpos[i] - sp).length();
+                cands[i].push((best[i], FROM_SOURCE));
             }
             for f in tf {
                 by_face.entry(f).or_default().push(i);
             }
         }
-        let bound = |best: &[(f64, u32)]| best.iter().map(|b| b.0).fold(0.0f64, f64::max);
+        let bound = |best: &[f64]| best.iter().copied().fold(0.0f64, f64::max) * (1.0 + SLACK);
         while let Some(Entry(d, v)) = heap.pop() {
             if done[v as usize] {
                 continue;
@@ -222,8 +233,9 @@ impl<'m> SteinerGeodesicSolver<'m> {
                 if let Some(ts) = by_face.get(&f) {
                     for &i in ts {
                         let c = d + (tpos[i] - pv).length();
-                        if c < best[i].0 {
-                            best[i] = (c, v);
+                        best[i] = best[i].min(c);
+                        if !cands[i].iter().any(|&(_, u)| u == v) {
+                            cands[i].push((c, v));
                         }
                     }
                 }
@@ -241,7 +253,7 @@ impl<'m> SteinerGeodesicSolver<'m> {
                 }
             }
         }
-        (dist, pred, best)
+        (dist, pred, cands)
     }
 
     /// Straighten the graph path that ends at node `last` (or goes straight from the source
@@ -530,16 +542,20 @@ impl GeodesicOracle for SteinerGeodesicSolver<'_> {
         if targets.is_empty() {
             return Ok(Vec::new());
         }
-        let (_, pred, best) = self.dijkstra(source, targets);
-        Ok(best
-            .iter()
+        let (_, pred, cands) = self.dijkstra(source, targets);
+        Ok(cands
+            .into_iter()
             .zip(targets)
-            .map(|(&(g, last), t)| {
-                if !g.is_finite() {
-                    f64::INFINITY
-                } else {
-                    self.straighten(source, t, &pred, last, g)
-                }
+            .map(|(mut c, t)| {
+                c.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                let Some(&(g0, _)) = c.first() else {
+                    return f64::INFINITY;
+                };
+                c.iter()
+                    .take_while(|(g, _)| *g <= g0 * (1.0 + SLACK))
+                    .take(MAX_CANDIDATES)
+                    .map(|&(g, last)| self.straighten(source, t, &pred, last, g))
+                    .fold(f64::INFINITY, f64::min)
             })
             .collect())
     }
