@@ -3,10 +3,12 @@
 //!
 //! ```text
 //! cargo run --release -p bodymark-landmark --example phds_oracle -- TRAIN_DIR TEST_DIR \
-//!     [--landmarks SET] [--set key=value ...] [--save MODEL] [--json OUT.json]
+//!     [--landmarks SET] [--set key=value ...] [--save MODEL] [--json OUT.json] \
+//!     [--pred PRED_DIR] [--model MODEL]
 //! ```
 //! Errors are geodesic distances on the test mesh (heat method, from the truth to the
-//! prediction), divided by its geodesic diameter.
+//! prediction), divided by its geodesic diameter. `--pred` also writes one
+//! `STEM.landmarks.json` per test body for `bodymark eval`; `--model` skips training.
 
 use bodymark_data::catalog;
 use bodymark_data::dataset::Dataset;
@@ -26,6 +28,8 @@ fn main() {
     let mut landmarks = "all".to_string();
     let mut save = None;
     let mut json_out = None;
+    let mut pred_dir: Option<PathBuf> = None;
+    let mut load = None;
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
@@ -46,6 +50,14 @@ fn main() {
                 json_out = Some(PathBuf::from(&args[i + 1]));
                 i += 1;
             }
+            "--pred" => {
+                pred_dir = Some(PathBuf::from(&args[i + 1]));
+                i += 1;
+            }
+            "--model" => {
+                load = Some(PathBuf::from(&args[i + 1]));
+                i += 1;
+            }
             a => pos.push(a.to_string()),
         }
         i += 1;
@@ -55,9 +67,15 @@ fn main() {
     let names = catalog::landmark_set(&landmarks).unwrap();
     let settings = PhdsSettings::from_overrides(&set).unwrap();
     let t = Instant::now();
-    let model = Phds::fit(&train, &names, &settings, 0, false).unwrap();
+    let model = match &load {
+        Some(p) => Phds::from_model(&bodymark_landmark::ModelFile::read(p).unwrap()).unwrap(),
+        None => Phds::fit(&train, &names, &settings, 0, false).unwrap(),
+    };
     let train_s = t.elapsed().as_secs_f64();
     eprintln!("trained on {} bodies in {train_s:.1} s", train.len());
+    if let Some(d) = &pred_dir {
+        std::fs::create_dir_all(d).unwrap();
+    }
     if let Some(p) = &save {
         model.to_model().unwrap().write(p, true).unwrap();
     }
@@ -70,6 +88,17 @@ fn main() {
         let truth = s.load_truth().unwrap();
         let parts = parts14_of(&s.load_parts().unwrap().unwrap()).unwrap();
         let pred = model.predict_with_parts(&mesh, &parts).unwrap();
+        if let Some(d) = &pred_dir {
+            let mesh_name = s
+                .mesh_path
+                .file_name()
+                .unwrap()
+                .to_string_lossy()
+                .to_string();
+            pred.to_landmark_file(&mesh_name, truth.units, "phds")
+                .write(&d.join(format!("{}.landmarks.json", s.stem)), true)
+                .unwrap();
+        }
         for st in &pred.timings {
             *stage.entry(st.stage.clone()).or_default() += st.seconds;
         }

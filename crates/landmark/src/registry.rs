@@ -26,6 +26,7 @@ pub struct Method {
 
 /// Every registered method, in the order `--help` lists them.
 pub static METHODS: &[Method] = &[
+    crate::phds::PHDS,
     crate::baselines::RANDOM_VERTEX,
     crate::baselines::TEMPLATE_NN,
 ];

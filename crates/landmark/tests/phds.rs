@@ -162,10 +162,9 @@ fn learns_toy_landmarks_and_round_trips() {
     let mut worst = 0.0f64;
     let mut total = 0.0;
     for seed in 100..104 {
-        let (mut mesh, labels, marks) = toy_body(seed);
+        let (mesh, labels, marks) = toy_body(seed);
         let height = mesh.bounding_box().unwrap().diagonal();
-        mesh.labels = Some(labels);
-        let pred = model.predict(&mesh).unwrap();
+        let pred = model.predict_with_parts(&mesh, &labels).unwrap();
         assert_eq!(pred.landmarks.len(), 6);
         let stages: Vec<&str> = pred.timings.iter().map(|t| t.stage.as_str()).collect();
         assert_eq!(
@@ -242,7 +241,21 @@ fn bad_inputs_give_clear_errors() {
         .to_string();
     assert!(e.contains("body frame"), "{e}");
     chair.labels = None;
-    assert!(model.predict(&chair).is_err());
+    // Through the segmenter: an error, or nothing but low confidences.
+    match model.predict(&chair) {
+        Err(e) => assert!(!e.to_string().is_empty()),
+        Ok(p) => {
+            assert!(!p.warnings.is_empty(), "no warning on a box");
+            for d in &p.landmarks {
+                assert!(
+                    d.confidence < 0.3,
+                    "{} at confidence {}",
+                    d.name,
+                    d.confidence
+                );
+            }
+        }
+    }
     let e = model
         .predict_with_parts(&chair, &labels[..10])
         .unwrap_err()

@@ -97,6 +97,10 @@ pub struct FeatureSettings {
     pub spectral_dims: usize,
     /// SDF cone angles, degrees. Default 40, 50, 60, 70, 80.
     pub sdf_cones: Vec<f64>,
+    /// Normals in the mesh's own coordinates instead of the body frame (the "unaligned"
+    /// column of paper 000, Table 5). Default `false`.
+    #[serde(default)]
+    pub world_normals: bool,
 }
 
 impl Default for FeatureSettings {
@@ -107,6 +111,7 @@ impl Default for FeatureSettings {
             eigenpairs: 100,
             spectral_dims: 30,
             sdf_cones: PAPER_CONES.to_vec(),
+            world_normals: false,
         }
     }
 }
@@ -144,6 +149,8 @@ pub struct VertexFeatures {
     pub matrix: DenseMatrix,
     /// The body frame the orientation-dependent blocks use.
     pub frame: PartFrame,
+    /// Seconds spent on each part (`eigenpairs`, then each block by name).
+    pub timings: Vec<(&'static str, f64)>,
 }
 
 /// Compute the feature vector of every vertex of a working mesh with `parts14` labels.
@@ -175,6 +182,8 @@ pub fn vertex_features(
     let total_area: f64 = areas.iter().sum();
     let scale = total_area.sqrt();
     let normals = mesh.vertex_normals();
+    let mut timings = Vec::new();
+    let mut clock = std::time::Instant::now();
     let mut lb = None;
     if settings.blocks.iter().any(|b| b.spectral()) {
         let mut op = LaplaceBeltrami::new(mesh);
@@ -182,6 +191,8 @@ pub fn vertex_features(
         op.ensure_eigenpairs(k)
             .map_err(|e| Error::Input(format!("Laplace–Beltrami eigenpairs: {e}")))?;
         lb = Some((op, k));
+        timings.push(("eigenpairs", clock.elapsed().as_secs_f64()));
+        clock = std::time::Instant::now();
     }
     let mut put = |offset: usize, w: usize, value: &dyn Fn(usize, usize) -> f64| {
         for v in 0..n {
@@ -248,15 +259,22 @@ pub fn vertex_features(
                 put(offset, w, &|v, k| sig[v * w + k]);
             }
             Block::Normal => {
-                let r = frame.to_body();
+                let r = if settings.world_normals {
+                    bodymark_mesh::DMat3::IDENTITY
+                } else {
+                    frame.to_body()
+                };
                 let b: Vec<DVec3> = normals.iter().map(|&nv| r * nv).collect();
                 put(offset, w, &|v, j| b[v][j]);
             }
         }
         offset += w;
+        timings.push((block.name(), clock.elapsed().as_secs_f64()));
+        clock = std::time::Instant::now();
     }
     Ok(VertexFeatures {
         matrix: DenseMatrix::new(data, n, dims)?,
         frame,
+        timings,
     })
 }

@@ -40,7 +40,7 @@ use crate::{
     Detection, Error, Landmarker, ModelFile, Prediction, Result, StageTime, TrainOptions,
     TrainingSummary,
 };
-use bodymark_data::catalog::{self, PARTS14};
+use bodymark_data::catalog;
 use bodymark_data::dataset::Dataset;
 use bodymark_mesh::Mesh;
 use rand::seq::index::sample as sample_indices;
@@ -54,6 +54,16 @@ use working_mesh::{BackMap, WorkingMesh};
 pub const METHOD: &str = "phds";
 /// Version of the payload this build writes and reads.
 pub const METHOD_VERSION: u32 = 1;
+
+/// The registry entry of `phds`.
+pub const PHDS: crate::Method = crate::Method {
+    name: METHOD,
+    summary: "paper 000: PHDS + spectral/curvature/SDF descriptors, AdaBoost.R2 per landmark \
+              on the 14 body segments (the default)",
+    train: Some(train),
+    load,
+    builtin: None,
+};
 
 /// The regressor of one landmark.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -153,23 +163,27 @@ impl Phds {
         if landmarks.is_empty() {
             return Err(Error::Training("no landmarks to learn".into()));
         }
-        if settings.train_parts == PartSource::Predicted {
-            return Err(Error::Unsupported {
-                method: METHOD.into(),
-                what: "train_parts=predicted in this build (no segmenter yet); use truth".into(),
-            });
-        }
+        let need_parts = settings.train_parts == PartSource::Truth;
         let usable: Vec<usize> = (0..ds.samples.len())
             .filter(|&i| {
-                ds.samples[i].landmarks_path.is_some() && ds.samples[i].parts_path.is_some()
+                ds.samples[i].landmarks_path.is_some()
+                    && (!need_parts || ds.samples[i].parts_path.is_some())
             })
             .collect();
         if usable.is_empty() {
-            return Err(Error::Training(format!(
-                "{}: no sample has both ground-truth landmarks (.landmarks.json) and parts \
-                 (.parts.json); make training data with `bodymark synth`",
-                ds.root.display()
-            )));
+            return Err(Error::Training(if need_parts {
+                format!(
+                    "{}: no sample has both ground-truth landmarks (.landmarks.json) and parts \
+                     (.parts.json); make training data with `bodymark synth`, or pass \
+                     --set train_parts=predicted to train on the segmenter's parts",
+                    ds.root.display()
+                )
+            } else {
+                format!(
+                    "{}: no sample has ground-truth landmarks (.landmarks.json)",
+                    ds.root.display()
+                )
+            }));
         }
         let pb = progress_bar(progress, usable.len(), "descriptors");
         let prepared: Vec<PreparedSample> = usable
@@ -399,6 +413,76 @@ impl Phds {
         Ok(pred)
     }
 
+    /// Find the landmarks on `input` from a segmentation of it (`segment_s`: the seconds the
+    /// segmentation took, reported as the `segment` stage).
+    ///
+    /// Each landmark's confidence is multiplied by the segmentation confidence, and those of
+    /// sided landmarks (`_l`/`_r`) also by the body-frame confidence (left/right comes from
+    /// the frame); the segmenter's warnings are passed on. A shape that the segmenter says is
+    /// not a body has every confidence capped at 0.1.
+    ///
+    /// # Errors
+    /// As [`Phds::predict_with_parts`].
+    pub fn predict_segmented(
+        &self,
+        input: &Mesh,
+        seg: &bodymark_segment::Segmentation,
+        segment_s: f64,
+    ) -> Result<Prediction> {
+        let not_body = seg
+            .warnings
+            .iter()
+            .any(|w| matches!(w, bodymark_segment::Warning::NotABody { .. }));
+        let mut pred = match self.predict_with_parts(input, &seg.parts14) {
+            Ok(p) => p,
+            Err(Error::Input(m)) if not_body => {
+                return Err(Error::Input(format!(
+                    "{m}; the segmenter says: {}",
+                    seg.warnings
+                        .iter()
+                        .map(|w| w.to_string())
+                        .collect::<Vec<_>>()
+                        .join("; ")
+                )))
+            }
+            Err(e) => return Err(e),
+        };
+        let cs = seg.confidence.segmentation.clamp(0.0, 1.0);
+        let cf = seg.confidence.frame.clamp(0.0, 1.0);
+        for d in &mut pred.landmarks {
+            let sided = d.name.ends_with("_l") || d.name.ends_with("_r");
+            d.confidence *= if sided { cs * cf } else { cs };
+            if not_body {
+                d.confidence = d.confidence.min(0.1);
+            }
+        }
+        let mut warnings: Vec<String> = seg.warnings.iter().map(|w| w.to_string()).collect();
+        if not_body {
+            warnings.push(
+                "landmarks on a shape that does not look like a body are meaningless; every \
+                 confidence was capped at 0.1"
+                    .into(),
+            );
+        }
+        // The low-confidence summary is recomputed after the segmenter's factors.
+        pred.warnings.retain(|w| !w.contains("have low confidence"));
+        let low = pred.landmarks.iter().filter(|d| d.confidence < 0.3).count();
+        if !pred.landmarks.is_empty() && low * 2 > pred.landmarks.len() {
+            pred.warnings.push(format!(
+                "{low} of {} landmarks have low confidence: is this a complete human body?",
+                pred.landmarks.len()
+            ));
+        }
+        warnings.append(&mut pred.warnings);
+        pred.warnings = warnings;
+        for st in &mut pred.timings {
+            if st.stage == "segment" {
+                st.seconds += segment_s;
+            }
+        }
+        Ok(pred)
+    }
+
     /// The shared second half of prediction: descriptors, regression and placement on a
     /// working mesh whose vertices carry `parts`.
     fn predict_working(
@@ -530,6 +614,26 @@ impl Phds {
     }
 }
 
+/// Run the segmenter on a mesh, with its errors as this crate's.
+///
+/// # Errors
+/// [`Error::Input`] for meshes the segmenter rejects (no faces, no area, tiny).
+pub fn segment_mesh(
+    segmenter: &bodymark_segment::Segmenter,
+    mesh: &Mesh,
+) -> Result<bodymark_segment::Segmentation> {
+    if mesh.is_empty() || mesh.vertex_count() == 0 {
+        return Err(Error::Input(
+            "the mesh is empty (no faces); bodymark needs a triangle mesh of a body".into(),
+        ));
+    }
+    segmenter.segment(mesh).map_err(|e| match e {
+        bodymark_segment::Error::BadMesh(m) => Error::Input(format!("segmentation: {m}")),
+        bodymark_segment::Error::Mesh(m) => Error::Input(format!("segmentation: {m}")),
+        other => Error::Other(format!("segmentation failed: {other}")),
+    })
+}
+
 /// The one-ring of every vertex.
 fn vertex_neighbours(mesh: &Mesh) -> Vec<Vec<u32>> {
     let mut nb = vec![Vec::new(); mesh.vertex_count()];
@@ -573,21 +677,16 @@ impl Landmarker for Phds {
             .collect()
     }
 
+    /// Segment `mesh` with the embedded segmenter (`bodymark-segment`), then
+    /// [`Phds::predict_with_parts`]; the segmenter's confidence and warnings are folded into
+    /// the result (see [`Phds::predict_segmented`]).
     fn predict(&self, mesh: &Mesh) -> Result<Prediction> {
-        match &mesh.labels {
-            Some(labels)
-                if labels
-                    .iter()
-                    .any(|&l| (0..PARTS14.len() as i32).contains(&l)) =>
-            {
-                self.predict_with_parts(mesh, labels)
-            }
-            _ => Err(Error::Input(
-                "phds needs the 14 body segments of the mesh; this build has no segmenter yet, \
-                 so give them as per-vertex parts14 labels"
-                    .into(),
-            )),
-        }
+        let t = Instant::now();
+        let segmenter = bodymark_segment::Segmenter::default_model()
+            .map_err(|e| Error::Other(format!("the embedded segmenter: {e}")))?;
+        let seg = segment_mesh(&segmenter, mesh)?;
+        let seconds = t.elapsed().as_secs_f64();
+        self.predict_segmented(mesh, &seg, seconds)
     }
 
     fn to_model(&self) -> Result<ModelFile> {

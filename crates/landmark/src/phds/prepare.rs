@@ -3,7 +3,7 @@
 
 use super::features::{vertex_features, VertexFeatures};
 use super::label_field::label_field;
-use super::settings::PhdsSettings;
+use super::settings::{PartSource, PhdsSettings};
 use super::working_mesh::WorkingMesh;
 use crate::{Error, Result};
 use bodymark_data::catalog::{parts17_to_parts14, PARTS14, PARTS17};
@@ -75,7 +75,8 @@ pub fn transfer_labels(input: &Mesh, labels: &[i32], working: &Mesh) -> Vec<i32>
 }
 
 impl PreparedSample {
-    /// Read a dataset sample (mesh, `.landmarks.json`, `.parts.json`) and prepare it.
+    /// Read a dataset sample (mesh, `.landmarks.json`, and `.parts.json` unless the settings
+    /// train on the segmenter's parts) and prepare it.
     ///
     /// # Errors
     /// Reading errors; [`Error::Input`] when the parts do not match the mesh.
@@ -86,17 +87,26 @@ impl PreparedSample {
     ) -> Result<PreparedSample> {
         let mesh = s.load_mesh()?;
         let truth = s.load_truth()?;
-        let pf = s
-            .load_parts()?
-            .ok_or_else(|| Error::Input("no .parts.json".into()))?;
-        if pf.labels.len() != mesh.vertex_count() {
-            return Err(Error::Input(format!(
-                "{} part labels for a mesh of {} vertices",
-                pf.labels.len(),
-                mesh.vertex_count()
-            )));
-        }
-        let parts = parts14_of(&pf)?;
+        let parts = match settings.train_parts {
+            PartSource::Truth => {
+                let pf = s
+                    .load_parts()?
+                    .ok_or_else(|| Error::Input("no .parts.json".into()))?;
+                if pf.labels.len() != mesh.vertex_count() {
+                    return Err(Error::Input(format!(
+                        "{} part labels for a mesh of {} vertices",
+                        pf.labels.len(),
+                        mesh.vertex_count()
+                    )));
+                }
+                parts14_of(&pf)?
+            }
+            PartSource::Predicted => {
+                let segmenter = bodymark_segment::Segmenter::default_model()
+                    .map_err(|e| Error::Other(format!("the embedded segmenter: {e}")))?;
+                super::segment_mesh(&segmenter, &mesh)?.parts14
+            }
+        };
         let points: Vec<Option<DVec3>> = landmarks
             .iter()
             .map(|n| truth.get(n).map(|r| DVec3::from_array(r.position)))

@@ -14,7 +14,8 @@ pub struct PhdsSettings {
     /// Working-mesh vertex count (paper: 2048). Key `vertices`.
     pub working_vertices: usize,
     /// The descriptors. Keys `descriptors` (comma list) or `without` (blocks to drop),
-    /// `phds_weight` (`text` | `printed`), `phds_c`.
+    /// `phds_weight` (`text` | `printed`), `phds_c`, `eigenpairs`, `normals` (`body` |
+    /// `world`).
     pub features: FeatureSettings,
     /// The regression targets. Keys `tau`, `k`, `labels` (`gaussian` | `0-1`).
     pub labels: LabelOptions,
@@ -165,6 +166,18 @@ impl PhdsSettings {
                     }
                 }
                 "phds_c" => s.features.phds.c = as_f64(key, v)?,
+                "eigenpairs" => s.features.eigenpairs = as_usize(key, v)?.max(3),
+                "normals" => {
+                    s.features.world_normals = match as_str(key, v)?.as_str() {
+                        "body" => false,
+                        "world" => true,
+                        other => {
+                            return Err(Error::Training(format!(
+                                "--set normals: '{other}'; use body or world"
+                            )))
+                        }
+                    }
+                }
                 "train_parts" => {
                     s.train_parts = match as_str(key, v)?.as_str() {
                         "truth" => PartSource::Truth,
@@ -181,7 +194,7 @@ impl PhdsSettings {
                         "unknown phds setting '{other}'; known: vertices, tau, k, labels, \
                          estimators, depth, min_leaf, max_features, learning_rate, bins, loss, \
                          sampling, negatives, candidate_share, descriptors, without, \
-                         phds_weight, phds_c, train_parts"
+                         phds_weight, phds_c, eigenpairs, normals, train_parts"
                     )))
                 }
             }
