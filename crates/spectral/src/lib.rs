@@ -36,6 +36,7 @@ pub mod hks;
 mod laplace_beltrami;
 pub mod laplacian;
 pub mod mass;
+pub mod mds;
 pub mod screened_diffusion;
 pub mod sdf;
 pub mod sihks;
@@ -44,4 +45,6 @@ pub mod topology;
 pub mod wks;
 
 pub use error::{Error, Result};
+/// The `faer` crate whose matrices this crate's functions take and return.
+pub use faer;
 pub use laplace_beltrami::LaplaceBeltrami;
