@@ -7,8 +7,10 @@
 //! Prints the best of a few runs for each case; record the machine with the numbers.
 
 use bodymark_mesh::bvh::Bvh;
+use bodymark_mesh::repair::{repair, RepairOptions};
 use bodymark_mesh::simplify::{simplify, SimplifyOptions};
-use bodymark_mesh::{io, shapes, DVec3, Mesh};
+use bodymark_mesh::topology::Topology;
+use bodymark_mesh::{io, orient, shapes, DVec3, Mesh};
 use std::time::Instant;
 
 fn best_of<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, T) {
@@ -121,6 +123,36 @@ fn bench_bvh() {
     );
 }
 
+fn bench_analysis() {
+    let m = sphere(1_000_000);
+    let (tt, t) = best_of(3, || Topology::new(&m));
+    assert!(t.is_closed());
+    let (to, _) = best_of(3, || orient::guess_frame(&m));
+    let (tr, (_, report)) = best_of(1, || repair(m.clone(), &RepairOptions::default()).unwrap());
+    assert!(!report.changed());
+    // An unwelded soup of the same sphere (what STL-like exports give).
+    let soup = Mesh {
+        positions: m
+            .faces
+            .iter()
+            .flat_map(|f| f.map(|v| m.positions[v as usize]))
+            .collect(),
+        faces: (0..m.face_count() as u32)
+            .map(|f| [3 * f, 3 * f + 1, 3 * f + 2])
+            .collect(),
+        ..Default::default()
+    };
+    let (ts, (_, report)) = best_of(1, || {
+        repair(soup.clone(), &RepairOptions::default()).unwrap()
+    });
+    assert_eq!(report.output_vertices, m.vertex_count());
+    println!(
+        "analysis/{} vertices: topology {tt:.3} s, orientation guesses {to:.3} s, repair of a clean mesh {tr:.3} s, repair (weld) of its {}-corner soup {ts:.3} s",
+        m.vertex_count(),
+        soup.vertex_count()
+    );
+}
+
 fn main() {
     let filter: Vec<String> = std::env::args()
         .skip(1)
@@ -135,5 +167,8 @@ fn main() {
     }
     if want("io") {
         bench_io();
+    }
+    if want("analysis") {
+        bench_analysis();
     }
 }

@@ -17,6 +17,7 @@
 
 pub mod bvh;
 mod error;
+mod hash;
 pub mod io;
 mod mesh;
 pub mod orient;

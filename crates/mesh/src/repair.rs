@@ -3,7 +3,8 @@
 //!
 //! Steps, in order (each can be switched off in [`RepairOptions`]):
 //! 1. **validate** – non-finite coordinates and out-of-range indices are errors;
-//! 2. **merge** coincident vertices (within `merge_tolerance × bounding-box diagonal`);
+//! 2. **merge** coincident vertices: clusters of vertices linked by pairs closer than
+//!    `merge_tolerance × bounding-box diagonal` become their lowest-index vertex;
 //! 3. **degenerate faces** dropped: repeated corners (often created by step 2) and zero area
 //!    (twice the area below `1e-12 ×` the squared longest edge, i.e. collinear corners);
 //! 4. **duplicate faces** dropped (same three vertices in any order or orientation);
@@ -34,10 +35,11 @@
 //! assert!(fixed.closed_volume().unwrap() > 0.0);
 //! ```
 
+use crate::hash::{FxHashMap, FxHashSet};
 use crate::topology::Topology;
 use crate::{DVec3, Error, Mesh, Result};
 use serde::{Deserialize, Serialize};
-use std::collections::{HashMap, HashSet, VecDeque};
+use std::collections::VecDeque;
 
 /// Which repairs to run, and their thresholds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -223,6 +225,81 @@ impl RepairReport {
     }
 }
 
+/// Defects of a mesh, counted without changing it (what [`repair`] would find).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Defects {
+    /// Faces with a repeated corner.
+    pub degenerate_faces: usize,
+    /// Faces with distinct but collinear corners (twice the area below `1e-12 ×` the squared
+    /// longest edge).
+    pub zero_area_faces: usize,
+    /// Faces with the same three vertices as an earlier face (any order or orientation).
+    pub duplicate_faces: usize,
+    /// Vertices at exactly the same position as an earlier vertex.
+    pub coincident_vertices: usize,
+    /// Vertices used by no face.
+    pub isolated_vertices: usize,
+    /// Edges with more than two faces.
+    pub non_manifold_edges: usize,
+    /// Pinch (bow-tie) vertices.
+    pub non_manifold_vertices: usize,
+    /// Edges whose two faces disagree on orientation.
+    pub inconsistent_edges: usize,
+}
+
+impl Defects {
+    /// Whether there is no defect at all.
+    pub fn is_clean(&self) -> bool {
+        *self == Defects::default()
+    }
+}
+
+/// `true` when the corners of a triangle are collinear (see [`Defects::zero_area_faces`]).
+#[inline]
+fn is_zero_area(a: DVec3, b: DVec3, c: DVec3) -> bool {
+    let longest = (b - a)
+        .length_squared()
+        .max((c - b).length_squared())
+        .max((a - c).length_squared());
+    (b - a).cross(c - a).length() <= 1e-12 * longest
+}
+
+/// Count the defects of `mesh`; `topology` must be `Topology::new(mesh)`.
+pub fn find_defects(mesh: &Mesh, topology: &Topology) -> Defects {
+    let mut d = Defects {
+        isolated_vertices: topology.isolated_vertex_count(),
+        non_manifold_edges: topology.non_manifold_edges().len(),
+        non_manifold_vertices: topology.non_manifold_vertices().len(),
+        inconsistent_edges: topology.inconsistent_edges().len(),
+        ..Default::default()
+    };
+    let mut seen = FxHashSet::with_capacity_and_hasher(mesh.face_count(), Default::default());
+    for (f, tri) in mesh.faces.iter().enumerate() {
+        let [a, b, c] = *tri;
+        if a == b || b == c || a == c {
+            d.degenerate_faces += 1;
+            continue;
+        }
+        let [p, q, r] = mesh.triangle(f);
+        if is_zero_area(p, q, r) {
+            d.zero_area_faces += 1;
+        }
+        let mut k = *tri;
+        k.sort_unstable();
+        if !seen.insert(k) {
+            d.duplicate_faces += 1;
+        }
+    }
+    let mut positions =
+        FxHashSet::with_capacity_and_hasher(mesh.vertex_count(), Default::default());
+    d.coincident_vertices = mesh
+        .positions
+        .iter()
+        .filter(|p| !positions.insert([p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits)))
+        .count();
+    d
+}
+
 /// Working state: the mesh plus maps back to the input.
 struct Work {
     mesh: Mesh,
@@ -302,11 +379,7 @@ pub fn repair(mesh: Mesh, options: &RepairOptions) -> Result<(Mesh, RepairReport
         };
         let zero = |f: usize| {
             let [a, b, c] = m.triangle(f);
-            let longest = (b - a)
-                .length_squared()
-                .max((c - b).length_squared())
-                .max((a - c).length_squared());
-            (b - a).cross(c - a).length() <= 1e-12 * longest
+            is_zero_area(a, b, c)
         };
         let flags: Vec<u8> = (0..m.faces.len())
             .map(|f| {
@@ -324,7 +397,7 @@ pub fn repair(mesh: Mesh, options: &RepairOptions) -> Result<(Mesh, RepairReport
         w.keep_faces(|f| flags[f] == 0);
     }
     if options.remove_duplicate_faces {
-        let mut seen = HashSet::with_capacity(w.mesh.faces.len());
+        let mut seen = FxHashSet::with_capacity_and_hasher(w.mesh.faces.len(), Default::default());
         let keep: Vec<bool> = w
             .mesh
             .faces
@@ -337,19 +410,32 @@ pub fn repair(mesh: Mesh, options: &RepairOptions) -> Result<(Mesh, RepairReport
             .collect();
         report.duplicate_faces_removed = w.keep_faces(|f| keep[f]);
     }
+    // One topology serves the split check, the orientation and the component step; it is
+    // rebuilt only when splitting changed the connectivity (flips keep the components).
+    let clock = std::time::Instant::now();
+    let mut topo = Topology::new(&w.mesh);
     if options.split_non_manifold {
-        let t = Topology::new(&w.mesh);
-        report.non_manifold_edges = t.non_manifold_edges().len();
-        report.non_manifold_vertices = t.non_manifold_vertices().len();
-        if !t.is_manifold() {
-            report.vertices_split = split_fans(&mut w, &t);
+        report.non_manifold_edges = topo.non_manifold_edges().len();
+        report.non_manifold_vertices = topo.non_manifold_vertices().len();
+        if !topo.is_manifold() {
+            report.vertices_split = split_fans(&mut w, &topo);
+            topo = Topology::new(&w.mesh);
         }
     }
+    log::debug!(
+        "repair: non-manifold split in {:.3} s",
+        clock.elapsed().as_secs_f64()
+    );
+    let clock = std::time::Instant::now();
     if options.orient {
-        let (conflicts, turned) = orient(&mut w, options.orient_outward);
+        let (conflicts, turned) = orient(&mut w, &topo, options.orient_outward);
         report.orientation_conflicts = conflicts;
         report.patches_turned_outward = turned;
     }
+    log::debug!(
+        "repair: orientation in {:.3} s",
+        clock.elapsed().as_secs_f64()
+    );
     report.faces_flipped = w.flipped.iter().filter(|&&f| f).count();
     if w.mesh.faces.is_empty() {
         return Err(Error::Empty(
@@ -357,7 +443,7 @@ pub fn repair(mesh: Mesh, options: &RepairOptions) -> Result<(Mesh, RepairReport
         ));
     }
     {
-        let t = Topology::new(&w.mesh);
+        let t = &topo;
         let comps = t.components();
         report.components_found = comps.len();
         let total: f64 = comps.iter().map(|c| c.area).sum();
@@ -376,6 +462,7 @@ pub fn repair(mesh: Mesh, options: &RepairOptions) -> Result<(Mesh, RepairReport
             report.faces_removed_with_components = w.keep_faces(|f| !remove[fc[f] as usize]);
         }
     }
+    drop(topo);
     if options.remove_unreferenced {
         report.unreferenced_vertices_removed = compact_vertices(&mut w);
     }
@@ -393,66 +480,87 @@ pub fn repair(mesh: Mesh, options: &RepairOptions) -> Result<(Mesh, RepairReport
     Ok((w.mesh, report))
 }
 
-/// Merge each vertex into the lowest-index earlier vertex within `dist` (grid hashing with
-/// cells of size `dist`; exact matching when `dist` is 0). Returns the number merged.
+/// Merge vertices closer than `dist` (clusters of vertices linked by such pairs; each
+/// cluster keeps its lowest-index vertex). Identical positions are merged first through a
+/// hash of their bits; the remaining distinct positions are bucketed in a grid of cells of
+/// size `dist` and compared with the 27 neighbouring cells, so the cost is `O(V)` expected
+/// (no worst case on flat or axis-aligned meshes). `dist == 0` merges identical positions
+/// only. Returns the number of vertices merged away.
 fn merge_vertices(w: &mut Work, dist: f64) -> usize {
     let m = &mut w.mesh;
     let n = m.positions.len();
-    let mut target: Vec<u32> = (0..n as u32).collect();
-    let mut merged = 0;
-    if dist > 0.0 && dist.is_finite() {
+    let p = &m.positions;
+    let mut uf = crate::topology::UnionFind::new(n);
+    let mut any = false;
+    // 1. Exact duplicates (-0.0 == 0.0): each joins the first vertex with its bits.
+    let mut first: FxHashMap<[u64; 3], u32> =
+        FxHashMap::with_capacity_and_hasher(n, Default::default());
+    let mut distinct: Vec<u32> = Vec::with_capacity(n);
+    for (v, q) in p.iter().enumerate() {
+        let key = [q.x + 0.0, q.y + 0.0, q.z + 0.0].map(f64::to_bits);
+        match first.entry(key) {
+            std::collections::hash_map::Entry::Occupied(e) => {
+                uf.union(*e.get(), v as u32);
+                any = true;
+            }
+            std::collections::hash_map::Entry::Vacant(e) => {
+                e.insert(v as u32);
+                distinct.push(v as u32);
+            }
+        }
+    }
+    drop(first);
+    // 2. Distinct positions within `dist`: grid cells of size `dist`, 27 neighbours.
+    if dist > 0.0 && dist.is_finite() && distinct.len() > 1 {
         let inv = 1.0 / dist;
-        let cell = |p: DVec3| {
-            let c = (p * inv).floor();
+        // `as i64` saturates, so absurd ratios only crowd a cell, never wrap.
+        let cell = |q: DVec3| {
+            let c = (q * inv).floor();
             [c.x as i64, c.y as i64, c.z as i64]
         };
-        // Representatives per cell as linked lists: head per cell, next per vertex.
-        let mut head: HashMap<[i64; 3], u32> = HashMap::with_capacity(n);
-        let mut next = vec![u32::MAX; n];
+        let mut grid: FxHashMap<[i64; 3], Vec<u32>> =
+            FxHashMap::with_capacity_and_hasher(distinct.len(), Default::default());
+        for &v in &distinct {
+            grid.entry(cell(p[v as usize])).or_default().push(v);
+        }
         let d2 = dist * dist;
-        for v in 0..n {
-            let p = m.positions[v];
-            let c = cell(p);
-            let mut best = u32::MAX;
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        let k = [c[0] + dx, c[1] + dy, c[2] + dz];
-                        let mut r = head.get(&k).copied().unwrap_or(u32::MAX);
-                        while r != u32::MAX {
-                            if r < best && m.positions[r as usize].distance_squared(p) <= d2 {
-                                best = r;
+        for &v in &distinct {
+            let q = p[v as usize];
+            let c = cell(q);
+            for dx in -1..=1i64 {
+                for dy in -1..=1i64 {
+                    for dz in -1..=1i64 {
+                        let k = [
+                            c[0].saturating_add(dx),
+                            c[1].saturating_add(dy),
+                            c[2].saturating_add(dz),
+                        ];
+                        let Some(list) = grid.get(&k) else { continue };
+                        // Each pair once: only partners with a smaller index.
+                        for &u in list.iter().take_while(|&&u| u < v) {
+                            if p[u as usize].distance_squared(q) <= d2 {
+                                uf.union(u, v);
+                                any = true;
                             }
-                            r = next[r as usize];
                         }
                     }
                 }
             }
-            if best != u32::MAX {
-                target[v] = best;
-                merged += 1;
-            } else {
-                let h = head.entry(c).or_insert(u32::MAX);
-                next[v] = *h;
-                *h = v as u32;
-            }
-        }
-    } else {
-        let mut seen: HashMap<[u64; 3], u32> = HashMap::with_capacity(n);
-        for (v, (p, slot)) in m.positions.iter().zip(target.iter_mut()).enumerate() {
-            let key = [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits);
-            let t = *seen.entry(key).or_insert(v as u32);
-            if t != v as u32 {
-                *slot = t;
-                merged += 1;
-            }
         }
     }
-    if merged > 0 {
-        for f in &mut m.faces {
-            for v in f.iter_mut() {
-                *v = target[*v as usize];
-            }
+    if !any {
+        return 0;
+    }
+    // The union-find keeps the smaller index as root: the lowest index of each cluster.
+    let target: Vec<u32> = (0..n as u32).map(|v| uf.find(v)).collect();
+    let merged = target
+        .iter()
+        .enumerate()
+        .filter(|(v, &t)| t as usize != *v)
+        .count();
+    for f in &mut m.faces {
+        for v in f.iter_mut() {
+            *v = target[*v as usize];
         }
     }
     merged
@@ -462,13 +570,13 @@ fn merge_vertices(w: &mut Work, dist: f64) -> usize {
 fn split_fans(w: &mut Work, t: &Topology) -> usize {
     let nv = w.mesh.vertex_count();
     let mut added = 0;
-    let mut fan = Vec::new();
+    let (mut fan, mut scratch) = (Vec::new(), Vec::new());
     let mut copies: Vec<u32> = Vec::new();
     for v in 0..nv {
         if t.vertex_faces(v).len() < 2 {
             continue;
         }
-        let n = t.fans_into(&w.mesh, v, &mut fan);
+        let n = t.fans_into(&w.mesh, v, &mut fan, &mut scratch);
         if n < 2 {
             continue;
         }
@@ -495,8 +603,7 @@ fn split_fans(w: &mut Work, t: &Topology) -> usize {
 
 /// Consistent orientation by BFS over manifold edges, then outward per patch. Returns
 /// (conflicting edges, patches turned outward).
-fn orient(w: &mut Work, outward: bool) -> (usize, usize) {
-    let t = Topology::new(&w.mesh);
+fn orient(w: &mut Work, t: &Topology, outward: bool) -> (usize, usize) {
     let nf = w.mesh.faces.len();
     let mut visited = vec![false; nf];
     let mut conflicts = 0;

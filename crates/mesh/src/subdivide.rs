@@ -6,8 +6,8 @@
 //! a point of the original and [`Subdivided::map_to_original`] is exact. Per-vertex normals are
 //! averaged and re-normalised, colours averaged, labels taken from the edge's first endpoint.
 
+use crate::hash::FxHashMap;
 use crate::{Error, Mesh, Result, SurfacePoint};
-use std::collections::HashMap;
 
 /// A subdivided mesh and its exact relation to the original.
 #[derive(Debug, Clone, PartialEq)]
@@ -85,7 +85,8 @@ fn step(s: &mut Subdivided) -> Result<()> {
     let mut normals = m.normals.clone();
     let mut colors = m.colors.clone();
     let mut labels = m.labels.clone();
-    let mut mid: HashMap<(u32, u32), u32> = HashMap::with_capacity(nf * 3 / 2);
+    let mut mid: FxHashMap<(u32, u32), u32> =
+        FxHashMap::with_capacity_and_hasher(nf * 3 / 2, Default::default());
     let mut faces = Vec::with_capacity(nf * 4);
     let mut parent = Vec::with_capacity(nf * 4);
     let mut corner = Vec::with_capacity(nf * 4);

@@ -268,12 +268,12 @@ impl Topology {
                 on_nm_edge[v as usize] = true;
             }
         }
-        let mut fans = Vec::new();
+        let (mut fans, mut scratch) = (Vec::new(), Vec::new());
         for (v, &skip) in on_nm_edge.iter().enumerate() {
             if skip || self.vertex_faces(v).len() < 2 {
                 continue;
             }
-            if self.fans_into(mesh, v, &mut fans) > 1 {
+            if self.fans_into(mesh, v, &mut fans, &mut scratch) > 1 {
                 self.non_manifold_vertices.push(v as u32);
             }
         }
@@ -282,9 +282,16 @@ impl Topology {
     /// Group the faces around `v` into fans linked across edges with exactly two faces.
     /// Fills `fan` with one fan id per entry of [`Topology::vertex_faces`] (fan 0 holds the
     /// first face, ids in order of first appearance) and returns the number of fans.
-    pub(crate) fn fans_into(&self, mesh: &Mesh, v: usize, fan: &mut Vec<u32>) -> usize {
+    pub(crate) fn fans_into(
+        &self,
+        mesh: &Mesh,
+        v: usize,
+        fan: &mut Vec<u32>,
+        parent: &mut Vec<u32>,
+    ) -> usize {
         let faces = self.vertex_faces(v);
-        let mut parent: Vec<u32> = (0..faces.len() as u32).collect();
+        parent.clear();
+        parent.extend(0..faces.len() as u32);
         fn root(p: &mut [u32], mut x: u32) -> u32 {
             while p[x as usize] != x {
                 p[x as usize] = p[p[x as usize] as usize];
@@ -306,7 +313,7 @@ impl Topology {
                     }
                     let g = if ef[0] == f { ef[1] } else { ef[0] };
                     if let Ok(j) = faces.binary_search(&g) {
-                        let (ri, rj) = (root(&mut parent, i as u32), root(&mut parent, j as u32));
+                        let (ri, rj) = (root(parent, i as u32), root(parent, j as u32));
                         parent[ri.max(rj) as usize] = ri.min(rj);
                     }
                 }
@@ -318,7 +325,7 @@ impl Topology {
         fan.resize(faces.len(), 0);
         let mut count = 0;
         for i in 0..faces.len() {
-            let r = root(&mut parent, i as u32) as usize;
+            let r = root(parent, i as u32) as usize;
             if r == i {
                 fan[i] = count;
                 count += 1;
@@ -336,7 +343,7 @@ impl Topology {
     /// If `v >= #V` or `mesh` is not the mesh this topology was built from.
     pub fn vertex_fans(&self, mesh: &Mesh, v: usize) -> Vec<u32> {
         let mut fan = Vec::new();
-        self.fans_into(mesh, v, &mut fan);
+        self.fans_into(mesh, v, &mut fan, &mut Vec::new());
         fan
     }
 

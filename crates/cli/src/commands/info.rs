@@ -4,10 +4,10 @@ use super::Global;
 use anyhow::Context;
 use bodymark_mesh::io::{self, ReadInfo};
 use bodymark_mesh::orient::{self, AxisGuess};
+use bodymark_mesh::repair::{find_defects, Defects};
 use bodymark_mesh::topology::{Topology, TopologySummary};
 use bodymark_mesh::{DVec3, Mesh, Units};
 use serde::Serialize;
-use std::collections::HashSet;
 use std::path::PathBuf;
 
 /// Arguments of `bodymark info`.
@@ -69,27 +69,6 @@ pub fn parse_axis(s: &str) -> Result<DVec3, String> {
         }
     };
     Ok(v.normalize())
-}
-
-/// Cheap defect counts that `repair` would fix (computed without repairing).
-#[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct Defects {
-    /// Faces with a repeated corner.
-    pub degenerate_faces: usize,
-    /// Faces with distinct but collinear corners.
-    pub zero_area_faces: usize,
-    /// Faces with the same three vertices as an earlier face (any order).
-    pub duplicate_faces: usize,
-    /// Vertices at exactly the same position as an earlier vertex.
-    pub coincident_vertices: usize,
-    /// Vertices used by no face.
-    pub isolated_vertices: usize,
-    /// Edges with more than two faces.
-    pub non_manifold_edges: usize,
-    /// Pinch (bow-tie) vertices.
-    pub non_manifold_vertices: usize,
-    /// Edges whose two faces disagree on orientation.
-    pub inconsistent_edges: usize,
 }
 
 /// Where a value came from.
@@ -183,50 +162,6 @@ pub struct Report {
     pub front: Direction,
 }
 
-/// Count the defects of `mesh` that the topology does not already count.
-pub fn defects(mesh: &Mesh, t: &Topology) -> Defects {
-    let mut degenerate = 0;
-    let mut zero_area = 0;
-    let mut seen = HashSet::with_capacity(mesh.face_count());
-    let mut duplicates = 0;
-    for (f, tri) in mesh.faces.iter().enumerate() {
-        let [a, b, c] = *tri;
-        if a == b || b == c || a == c {
-            degenerate += 1;
-            continue;
-        }
-        let [p, q, r] = mesh.triangle(f);
-        let longest = (q - p)
-            .length_squared()
-            .max((r - q).length_squared())
-            .max((p - r).length_squared());
-        if (q - p).cross(r - p).length() <= 1e-12 * longest {
-            zero_area += 1;
-        }
-        let mut k = *tri;
-        k.sort_unstable();
-        if !seen.insert(k) {
-            duplicates += 1;
-        }
-    }
-    let mut positions = HashSet::with_capacity(mesh.vertex_count());
-    let coincident = mesh
-        .positions
-        .iter()
-        .filter(|p| !positions.insert([p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits)))
-        .count();
-    Defects {
-        degenerate_faces: degenerate,
-        zero_area_faces: zero_area,
-        duplicate_faces: duplicates,
-        coincident_vertices: coincident,
-        isolated_vertices: t.isolated_vertex_count(),
-        non_manifold_edges: t.non_manifold_edges().len(),
-        non_manifold_vertices: t.non_manifold_vertices().len(),
-        inconsistent_edges: t.inconsistent_edges().len(),
-    }
-}
-
 fn given(axis: DVec3, what: &str) -> Direction {
     Direction {
         axis: axis.to_array(),
@@ -298,7 +233,7 @@ pub fn report(
         has_normals: mesh.normals.is_some(),
         has_colors: mesh.colors.is_some(),
         has_labels: mesh.labels.is_some(),
-        defects: defects(mesh, &t),
+        defects: find_defects(mesh, &t),
         topology,
         area: mesh.area(),
         volume,

@@ -8,8 +8,8 @@
 use super::builder::Builder;
 use super::text::{finite_f64, parse_error, show, tokens, Lines};
 use super::{Encoding, Format, ReadInfo};
+use crate::hash::FxHashMap;
 use crate::{DVec3, Mesh, Result};
-use std::collections::HashMap;
 use std::fmt::Write as _;
 
 /// `true` when the bytes are laid out as binary STL (84-byte header + 50 bytes per triangle).
@@ -23,14 +23,14 @@ pub(crate) fn looks_binary(data: &[u8]) -> bool {
 
 /// Merges bit-identical positions (with `-0.0` treated as `0.0`).
 struct Merger {
-    map: HashMap<[u64; 3], u32>,
+    map: FxHashMap<[u64; 3], u32>,
     corners: usize,
 }
 
 impl Merger {
     fn new(capacity: usize) -> Self {
         Merger {
-            map: HashMap::with_capacity(capacity),
+            map: FxHashMap::with_capacity_and_hasher(capacity, Default::default()),
             corners: 0,
         }
     }

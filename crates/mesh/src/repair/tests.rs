@@ -80,6 +80,92 @@ fn unwelded_triangle_soup_is_welded() {
     assert_stable(&out);
 }
 
+/// Brute-force reference for the merge: clusters of the "closer than `d`" graph, each
+/// mapped to its lowest index (O(V²), for small meshes only).
+fn brute_force_clusters(p: &[DVec3], d: f64) -> Vec<u32> {
+    let mut target: Vec<u32> = (0..p.len() as u32).collect();
+    loop {
+        let mut changed = false;
+        for i in 0..p.len() {
+            for j in 0..p.len() {
+                if p[i].distance_squared(p[j]) <= d * d && target[j] < target[i] {
+                    target[i] = target[j];
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            return target;
+        }
+    }
+}
+
+#[test]
+fn flat_axis_aligned_soup_merges_like_brute_force() {
+    // A grid in the plane x = 0 (every x identical, rows and columns aligned: the worst case
+    // for a sweep along one axis), made into a soup with jittered copies, plus one chain of
+    // three points each within the tolerance of the next (one cluster, not two).
+    let g = shapes::grid(12, 9, 1.0, 1.0);
+    let mut soup = Mesh {
+        positions: g
+            .faces
+            .iter()
+            .enumerate()
+            .flat_map(|(f, t)| {
+                t.map(|v| {
+                    let q = g.positions[v as usize];
+                    // Tiny jitter below the merge distance on some corners.
+                    let j = if f % 3 == 0 { 1e-9 } else { 0.0 };
+                    DVec3::new(0.0, q.x + j, q.y)
+                })
+            })
+            .collect(),
+        faces: (0..g.face_count() as u32)
+            .map(|f| [3 * f, 3 * f + 1, 3 * f + 2])
+            .collect(),
+        ..Default::default()
+    };
+    let diag = soup.bounding_box().unwrap().diagonal();
+    let tol = 1e-6 * diag;
+    let base = soup.positions.len() as u32;
+    let far = DVec3::new(0.0, 5.0, 5.0);
+    soup.positions
+        .extend([far, far + DVec3::Y * 0.9 * tol, far + DVec3::Y * 1.8 * tol]);
+    soup.positions.push(far + DVec3::Z * 0.3);
+    soup.faces.push([base, base + 3, base + 1]);
+    soup.faces.push([base + 2, base + 3, base]);
+    let want = brute_force_clusters(&soup.positions, tol);
+    let mut w = Work {
+        mesh: soup.clone(),
+        vertex_map: Vec::new(),
+        face_map: Vec::new(),
+        flipped: Vec::new(),
+    };
+    let merged = merge_vertices(&mut w, tol);
+    let expect_merged = want
+        .iter()
+        .enumerate()
+        .filter(|(v, &t)| t as usize != *v)
+        .count();
+    assert_eq!(merged, expect_merged);
+    for (f, (a, b)) in w.mesh.faces.iter().zip(&soup.faces).enumerate() {
+        assert_eq!(*a, b.map(|v| want[v as usize]), "face {f}");
+    }
+    // The chain is one cluster although its ends are 1.8 tolerances apart.
+    assert_eq!(want[base as usize + 2], base);
+    // Exact merge only: the jittered copies stay apart.
+    let mut w0 = Work {
+        mesh: soup.clone(),
+        vertex_map: Vec::new(),
+        face_map: Vec::new(),
+        flipped: Vec::new(),
+    };
+    assert!(merge_vertices(&mut w0, 0.0) < merged);
+    let (out, r) = run(&soup);
+    assert_eq!(r.vertices_merged, merged);
+    assert!(Topology::new(&out).is_manifold());
+}
+
 #[test]
 fn invalid_input_is_an_error() {
     let mut m = shapes::icosphere(1.0, 1);
@@ -118,7 +204,18 @@ fn degenerate_and_duplicate_faces_are_dropped() {
     let f5 = m.faces[5];
     m.faces.push(f5); // exact duplicate
     m.faces.push([f5[0], f5[2], f5[1]]); // reversed duplicate
+    let d = find_defects(&m, &Topology::new(&m));
+    assert_eq!(
+        (
+            d.degenerate_faces,
+            d.zero_area_faces,
+            d.duplicate_faces,
+            d.isolated_vertices
+        ),
+        (1, 1, 2, 0)
+    );
     let (out, r) = run(&m);
+    assert!(find_defects(&out, &Topology::new(&out)).is_clean());
     assert_eq!(r.degenerate_faces_removed, 1);
     assert_eq!(r.zero_area_faces_removed, 1);
     assert_eq!(r.duplicate_faces_removed, 2);
