@@ -362,15 +362,21 @@ euclidean_mm_mean,euclidean_mm_median,euclidean_mm_std,euclidean_mm_max,pck_001,
             let _ = writeln!(s, "| {k} | {} |", v.replace('|', "\\|"));
         }
         s.push('\n');
-        let mm = self.models.iter().all(ModelSummary::has_mm);
+        // Millimetre columns when any model has them ("—" for those whose units are unknown,
+        // e.g. a comparison of a synthetic set in metres with a unitless real one).
+        let mm_all = self.models.iter().all(ModelSummary::has_mm);
+        let mm = self.models.iter().any(ModelSummary::has_mm);
 
         s.push_str("## Summary\n\n");
         s.push_str(
             "All landmark instances pooled. Geodesic errors are on the ground-truth mesh, as a \
 fraction of its geodesic diameter (norm)",
         );
-        s.push_str(if mm {
+        s.push_str(if mm_all {
             " and in millimetres; Euclidean errors in millimetres.\n\n"
+        } else if mm {
+            " and in millimetres where the units are known (— where they are not); Euclidean \
+errors in millimetres.\n\n"
         } else {
             "; the units are not known for every sample, so there are no millimetre columns.\n\n"
         });
@@ -484,15 +490,16 @@ miss counts as wrong.\n\n",
         s.push_str(
             "## Geodesic and Euclidean errors per landmark (layout of paper 001, Table 1)\n\n",
         );
-        if mm {
-            s.push_str("In millimetres; g = geodesic, e = Euclidean.\n\n");
-        } else {
-            s.push_str(
-                "As fractions of the geodesic diameter (units unknown); g = geodesic, e = Euclidean.\n\n",
-            );
-        }
+        s.push_str(
+            "In millimetres where the units are known, else as fractions of the geodesic \
+diameter; g = geodesic, e = Euclidean.\n\n",
+        );
         for (m, head) in self.models.iter().zip(self.headers()) {
+            let mm = m.has_mm();
             let _ = writeln!(s, "### {head}\n");
+            if !mm {
+                s.push_str("Fractions of the geodesic diameter (units unknown).\n\n");
+            }
             s.push_str(
                 "| Landmark | mean g | mean e | st.dev. g | st.dev. e | median g | median e | max g |\n\
 |---|---:|---:|---:|---:|---:|---:|---:|\n",
@@ -613,10 +620,14 @@ mod tests {
     use bodymark_mesh::Units;
 
     fn model(label: &str, g: f64) -> ModelSummary {
+        model_in(label, g, Units::Metres)
+    }
+
+    fn model_in(label: &str, g: f64, units: Units) -> ModelSummary {
         let samples = (0..3)
             .map(|i| SampleScore {
                 stem: format!("{i:04}"),
-                units: Units::Metres,
+                units,
                 diameter: 2.0,
                 landmarks: ["head_top", "knee_l", "knee_r"]
                     .iter()
@@ -677,5 +688,40 @@ mod tests {
         assert!(csv.lines().all(|l| l.split(',').count() == 25), "{csv}");
         let e = Report::read(&dir.path().join("per_landmark.csv")).unwrap_err();
         assert!(e.to_string().contains("malformed JSON"), "{e}");
+    }
+
+    #[test]
+    fn millimetres_where_known_and_dashes_where_not() {
+        let info = DatasetInfo {
+            name: "synth + real".into(),
+            root: "a, b".into(),
+            samples: 6,
+            subjects: 6,
+            units: vec!["m".into(), "unknown".into()],
+        };
+        let models = vec![
+            model_in("metric", 0.02, Units::Metres),
+            model_in("unitless", 0.02, Units::Unknown),
+        ];
+        let r = Report::new("t", "c", info, "p", "all", "steiner", models);
+        let md = r.to_markdown();
+        assert!(
+            md.contains("| Mean geodesic (mm) | Mean Euclidean (mm) |"),
+            "{md}"
+        );
+        // 0.02, 0.04, 0.06 m: mean 40 mm geodesic, 20 mm Euclidean (max 0.03 of the 2 m
+        // diameter); the unitless model: dashes.
+        assert!(md.contains(" 40.0 | 20.0 | "), "{md}");
+        assert!(md.contains(" 0.0300 | — | — | "), "{md}");
+        assert!(md.contains("where the units are known"), "{md}");
+        // Paper 001's table: millimetres for the metric model, fractions for the other.
+        let metric = md.find("### metric").unwrap();
+        let unitless = md.find("### unitless").unwrap();
+        assert!(
+            md[metric..unitless].contains("| head_top | 40.00 | 20.00 |"),
+            "{md}"
+        );
+        assert!(md[unitless..].contains("units unknown"), "{md}");
+        assert!(md[unitless..].contains("| head_top | 0.0200 | "), "{md}");
     }
 }
