@@ -70,15 +70,31 @@ pub(crate) fn merge(reports: &[(String, Report)], title: &str, command: &str) ->
             ..first.dataset.clone()
         }
     } else {
+        // Several reports on one dataset count its samples once (the largest of them).
+        let per_dataset = |f: &dyn Fn(&DatasetInfo) -> usize| -> usize {
+            datasets
+                .iter()
+                .map(|d| {
+                    reports
+                        .iter()
+                        .filter(|(_, r)| r.dataset.name == *d)
+                        .map(|(_, r)| f(&r.dataset))
+                        .max()
+                        .unwrap_or(0)
+                })
+                .sum()
+        };
+        let mut roots: Vec<String> = Vec::new();
+        for (_, r) in reports {
+            if !roots.contains(&r.dataset.root) {
+                roots.push(r.dataset.root.clone());
+            }
+        }
         DatasetInfo {
             name: datasets.iter().copied().collect::<Vec<_>>().join(" + "),
-            root: reports
-                .iter()
-                .map(|(_, r)| r.dataset.root.clone())
-                .collect::<Vec<_>>()
-                .join(", "),
-            samples: reports.iter().map(|(_, r)| r.dataset.samples).sum(),
-            subjects: reports.iter().map(|(_, r)| r.dataset.subjects).sum(),
+            root: roots.join(", "),
+            samples: per_dataset(&|d| d.samples),
+            subjects: per_dataset(&|d| d.subjects),
             units: reports
                 .iter()
                 .flat_map(|(_, r)| r.dataset.units.iter().cloned())
@@ -140,5 +156,36 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
             print_summary(&merged);
             Ok(())
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn report(name: &str, root: &str, samples: usize) -> Report {
+        let info = DatasetInfo {
+            name: name.into(),
+            root: root.into(),
+            samples,
+            subjects: samples,
+            units: vec!["m".into()],
+        };
+        Report::new("t", "c", info, "p", "all", "exact", Vec::new())
+    }
+
+    #[test]
+    fn a_dataset_in_several_reports_is_counted_once() {
+        let reports = vec![
+            ("a1".to_string(), report("a", "data/a", 3)),
+            ("b".to_string(), report("b", "data/b", 2)),
+            ("a2".to_string(), report("a", "data/a", 1)),
+        ];
+        let m = merge(&reports, "cmp", "bodymark compare a1 b a2");
+        assert_eq!(m.dataset.name, "a + b");
+        assert_eq!((m.dataset.samples, m.dataset.subjects), (5, 5));
+        assert_eq!(m.dataset.root, "data/a, data/b");
+        let one = merge(&reports[..1], "cmp", "c");
+        assert_eq!(one.dataset.samples, 3);
     }
 }

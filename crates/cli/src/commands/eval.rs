@@ -97,25 +97,40 @@ pub(crate) fn progress_bar(n: u64, what: &str, g: &Global) -> indicatif::Progres
 
 /// Print the pooled summary of every model of a report.
 pub(crate) fn print_summary(r: &Report) {
-    let mm = r.models.iter().all(|m| m.has_mm());
+    let mm = r.models.iter().any(|m| m.has_mm());
     println!(
         "{} — {} samples, landmarks: {}",
         r.dataset.name, r.dataset.samples, r.landmark_set
     );
+    // Models of a comparison across datasets are tagged with their dataset.
+    let labels: Vec<String> = r
+        .models
+        .iter()
+        .map(|m| match &m.dataset {
+            Some(d) => format!("{} ({d})", m.label),
+            None => m.label.clone(),
+        })
+        .collect();
+    let w = labels
+        .iter()
+        .map(|l| l.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(22);
     print!(
-        "  {:<22} {:>7} {:>6} {:>6} {:>10} {:>10}",
+        "  {:<w$} {:>7} {:>6} {:>6} {:>10} {:>10}",
         "model", "scored", "misses", "swaps", "mean geo", "median"
     );
     if mm {
         print!(" {:>10} {:>10}", "geo mm", "eucl mm");
     }
     println!(" {:>8} {:>8}", "PCK@.01", "PCK@.05");
-    for m in &r.models {
+    for (m, label) in r.models.iter().zip(&labels) {
         let o = &m.overall;
         let g = o.geodesic_norm;
         print!(
-            "  {:<22} {:>7} {:>6} {:>6} {:>10} {:>10}",
-            m.label,
+            "  {:<w$} {:>7} {:>6} {:>6} {:>10} {:>10}",
+            label,
             o.truths - o.misses,
             o.misses,
             o.swaps,
