@@ -62,8 +62,33 @@ pub const PHDS: crate::Method = crate::Method {
               on the 14 body segments (the default)",
     train: Some(train),
     load,
-    builtin: None,
+    builtin: Some(builtin),
 };
+
+/// The default model embedded in the binary (`crates/landmark/models/README.md` has the
+/// command that made it).
+pub static DEFAULT_MODEL: &[u8] = include_bytes!("../../models/phds-default.bmmodel");
+
+/// The embedded default model (the registry's `builtin`), decoded once per process.
+///
+/// # Errors
+/// [`Error::Model`] if the embedded bytes do not decode (a build problem).
+pub fn builtin() -> Result<Box<dyn Landmarker>> {
+    static CACHE: std::sync::OnceLock<std::result::Result<Phds, String>> =
+        std::sync::OnceLock::new();
+    let r = CACHE.get_or_init(|| {
+        ModelFile::from_bytes(DEFAULT_MODEL, std::path::Path::new("<embedded phds>"))
+            .and_then(|m| Phds::from_model(&m))
+            .map_err(|e| e.to_string())
+    });
+    match r {
+        Ok(p) => Ok(Box::new(p.clone())),
+        Err(m) => Err(Error::Model {
+            path: "<embedded phds>".into(),
+            message: m.clone(),
+        }),
+    }
+}
 
 /// The regressor of one landmark.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -186,17 +211,46 @@ impl Phds {
             }));
         }
         let pb = progress_bar(progress, usable.len(), "descriptors");
-        let prepared: Vec<PreparedSample> = usable
+        let results: Vec<(usize, Result<PreparedSample>)> = usable
             .par_iter()
             .map(|&i| {
                 let s = &ds.samples[i];
                 let r = PreparedSample::from_sample(s, landmarks, settings)
                     .map_err(|e| Error::Training(format!("{}: {e}", s.mesh_path.display())));
                 pb.inc(1);
-                r
+                (i, r)
             })
-            .collect::<Result<_>>()?;
+            .collect();
         pb.finish_and_clear();
+        // A body that cannot be processed is left out (and named), unless all fail.
+        let mut prepared = Vec::with_capacity(results.len());
+        let mut used = Vec::with_capacity(results.len());
+        let mut first_error = None;
+        let mut failed = 0usize;
+        for (i, r) in results {
+            match r {
+                Ok(p) => {
+                    prepared.push(p);
+                    used.push(i);
+                }
+                Err(e) => {
+                    log::warn!("phds: skipping a training body: {e}");
+                    failed += 1;
+                    first_error.get_or_insert(e);
+                }
+            }
+        }
+        if prepared.is_empty() {
+            return Err(first_error.unwrap_or_else(|| Error::Training("no usable body".into())));
+        }
+        if failed * 10 > usable.len() {
+            return Err(Error::Training(format!(
+                "{failed} of {} training bodies could not be processed; the first: {}",
+                usable.len(),
+                first_error.map(|e| e.to_string()).unwrap_or_default()
+            )));
+        }
+        let usable = used;
         log::info!(
             "phds: descriptors of {} bodies in {:.1} s",
             prepared.len(),
@@ -541,6 +595,9 @@ impl Phds {
         let diameter = approximate_diameter(mesh);
         let back = BackMap::new(input);
         let far = 3.0 * self.settings.labels.tau * diameter;
+        // One-ring refinement (a wider radius was tried: better median, but a centroid
+        // between two limbs can project onto the wrong one).
+        let (refine_radius, refine_floor) = (0.0, 0.5);
         let mut landmarks = Vec::new();
         let mut missing_parts = Vec::new();
         for (r, cand) in self.regressors.iter().zip(&scores) {
@@ -568,19 +625,16 @@ impl Phds {
                 0.0
             };
             let confidence = (pm.min(1.0) * margin).clamp(0.0, 1.0);
-            // Refine: prediction-weighted centroid of the one-ring around the maximum.
-            let lookup: std::collections::HashMap<u32, f32> = neighbours[best as usize]
-                .iter()
-                .filter_map(|u| cand.iter().find(|c| c.0 == *u).copied())
-                .collect();
-            let mut acc = xb * pm.max(1e-12);
-            let mut wsum = pm.max(1e-12);
-            for (&u, &p) in &lookup {
-                let w = (p as f64 - 0.5 * pm).max(0.0);
-                acc += mesh.positions[u as usize] * w;
-                wsum += w;
-            }
-            let x = acc / wsum;
+            // Refine: prediction-weighted centroid of the candidates near the maximum.
+            let x = refine(
+                mesh,
+                &neighbours,
+                cand,
+                best,
+                pm,
+                refine_radius,
+                refine_floor,
+            );
             let Some(point) = back.project(x) else {
                 continue;
             };
@@ -612,6 +666,42 @@ impl Phds {
             timings: Vec::new(),
         })
     }
+}
+
+/// The refined landmark position: the centroid of the maximum and its candidate neighbours
+/// weighted by `p - floor·p_max` (those above the floor), over the one-ring when `radius` is 0,
+/// else over every candidate within `radius` of the maximum.
+fn refine(
+    mesh: &Mesh,
+    neighbours: &[Vec<u32>],
+    cand: &[(u32, f32)],
+    best: u32,
+    pm: f64,
+    radius: f64,
+    floor: f64,
+) -> bodymark_mesh::DVec3 {
+    let xb = mesh.positions[best as usize];
+    let mut acc = xb * pm.max(1e-12);
+    let mut wsum = pm.max(1e-12);
+    let mut add = |u: u32, p: f32| {
+        let w = (p as f64 - floor * pm).max(0.0);
+        acc += mesh.positions[u as usize] * w;
+        wsum += w;
+    };
+    if radius > 0.0 {
+        for &(u, p) in cand {
+            if u != best && (mesh.positions[u as usize] - xb).length() <= radius {
+                add(u, p);
+            }
+        }
+    } else {
+        for &u in &neighbours[best as usize] {
+            if let Some(c) = cand.iter().find(|c| c.0 == u) {
+                add(u, c.1);
+            }
+        }
+    }
+    acc / wsum
 }
 
 /// Run the segmenter on a mesh, with its errors as this crate's.

@@ -69,15 +69,35 @@ impl WorkingMesh {
         } else {
             repaired
         };
-        let mesh = simplify(&base, target, &SimplifyOptions::default())
+        let simplified = simplify(&base, target, &SimplifyOptions::default())
             .map_err(|e| Error::Input(format!("simplifying the mesh failed: {e}")))?
             .mesh;
+        let mesh = drop_needles(&simplified);
         Ok(WorkingMesh {
             mesh,
             input_vertices: input.vertex_count(),
             dropped_area_fraction: dropped,
         })
     }
+}
+
+/// `mesh` without its needle faces (twice the area at most `1e-10` of the longest edge
+/// squared, which the cotangent Laplacian skips) and the vertices only they used: such a
+/// vertex would have zero lumped mass and break the eigensolver.
+fn drop_needles(mesh: &Mesh) -> Mesh {
+    let needle = |f: usize| {
+        let [a, b, c] = mesh.triangle(f);
+        let (ab, bc, ca) = (b - a, c - b, a - c);
+        let lmax2 = ab
+            .length_squared()
+            .max(bc.length_squared())
+            .max(ca.length_squared());
+        !(ab.cross(-ca).length() > 1e-10 * lmax2)
+    };
+    if !(0..mesh.face_count()).any(needle) {
+        return mesh.clone();
+    }
+    mesh.submesh(|f| !needle(f)).0
 }
 
 /// Maps points of the working mesh onto the input surface (closest point), exact wherever the
@@ -117,6 +137,27 @@ mod tests {
         let back = BackMap::new(&fine);
         let p = back.project(w.mesh.positions[10]).unwrap();
         assert!((fine.point_at(&p) - w.mesh.positions[10]).length() < 1e-9);
+    }
+
+    #[test]
+    fn needle_faces_and_their_lonely_vertices_are_dropped() {
+        // A square of two faces plus a needle hanging off one corner.
+        let mesh = Mesh::new(
+            vec![
+                DVec3::ZERO,
+                DVec3::X,
+                DVec3::new(1.0, 1.0, 0.0),
+                DVec3::Y,
+                DVec3::new(2.0, 0.0, 0.0),
+            ],
+            vec![[0, 1, 2], [0, 2, 3], [0, 4, 1]],
+        )
+        .unwrap();
+        let clean = drop_needles(&mesh);
+        assert_eq!(clean.face_count(), 2);
+        assert_eq!(clean.vertex_count(), 4);
+        let sphere = shapes::icosphere(1.0, 2);
+        assert_eq!(drop_needles(&sphere), sphere);
     }
 
     #[test]
