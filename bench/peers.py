@@ -26,14 +26,19 @@ WALL = {}
 
 
 def best(repeat, f, key=None):
-    """Best CPU seconds (all threads, `time.process_time`) of `repeat` calls of f, and the last
-    result; the best wall-clock seconds go to WALL[key]."""
+    """Best CPU seconds per call (all threads, `time.process_time`) over `repeat` runs of f, and
+    the last result; each run calls f until at least 0.2 s have passed, as `bodymark bench`
+    does. The best wall-clock seconds go to WALL[key]."""
     t, w, out = float("inf"), float("inf"), None
     for _ in range(repeat):
-        c, s = time.process_time(), time.perf_counter()
-        out = f()
-        t = min(t, time.process_time() - c)
-        w = min(w, time.perf_counter() - s)
+        c, s, calls = time.process_time(), time.perf_counter(), 0
+        while True:
+            out = f()
+            calls += 1
+            if time.perf_counter() - s >= 0.2:
+                break
+        t = min(t, (time.process_time() - c) / calls)
+        w = min(w, (time.perf_counter() - s) / calls)
     if key:
         WALL[key] = w
     return t, out
@@ -284,9 +289,35 @@ def table(bm, results, k):
     return "\n".join(lines)
 
 
+def targets(bm, results, k):
+    """The speed acceptances of issue 3, checked on this run's numbers."""
+    by = {m["name"]: m for m in bm["meshes"]}
+    out = ["", "## Speed acceptances (issue 3)", "", "| target | measured | met |", "|---|---|---|"]
+
+    def ratio(name, key):
+        m = by.get(name)
+        if not m or name not in results:
+            return None
+        ours, theirs = m["cpu_seconds"].get(key), results[name][0].get(key)
+        return theirs / ours if ours and theirs else None
+
+    r = ratio("blob-7k", f"eigen_k{k}")
+    out.append(f"| k={k} eigenpairs at 7k vertices ≥ 3× faster than scipy eigsh | "
+               f"{'–' if r is None else f'{r:.1f}×'} | {'–' if r is None else ('yes' if r >= 3 else 'no')} |")
+    m = by.get("blob-2k")
+    t = m["cpu_seconds"].get("descriptors108") if m else None
+    out.append(f"| 150-d paper-000 set less PHDS (108 columns) at 2048 vertices < 0.3 s | "
+               f"{'–' if t is None else f'{t:.2f} s'} | {'–' if t is None else ('yes' if t < 0.3 else 'no')} |")
+    r = ratio("blob-7k", "heat_solve")
+    out.append(f"| heat geodesic, one source at 7k after set-up, no slower than potpourri3d | "
+               f"{'–' if r is None else f'{r:.1f}×'} | {'–' if r is None else ('yes' if r >= 1 else 'no')} |")
+    return "\n".join(out)
+
+
 def write_fixture(path, repeat):
-    """HKS/WKS of pyfmaps on fixed eigenpairs: a small torus-like spectrum from scipy on the
-    2k benchmark mesh is overkill; use an explicit random but reproducible spectrum instead."""
+    """HKS/WKS of pyfmaps on an explicit, reproducible spectrum (20 eigenvalues, the first zero,
+    and the eigenvector values at 8 vertices): HKS and WKS of a vertex depend only on the
+    eigenvalues and that vertex's eigenvector values, so no mesh is needed."""
     from pyFM.signatures.HKS_functions import auto_HKS
     from pyFM.signatures.WKS_functions import auto_WKS
 
@@ -297,13 +328,13 @@ def write_fixture(path, repeat):
     vecs[:, 0] = 0.3
     hks = auto_HKS(evals, vecs, 30, scaled=True)
     wks = auto_WKS(evals, vecs, 30, scaled=True)
-    import pyFM
+    from importlib.metadata import version
 
     data = {
         "note": "pyfmaps auto_HKS(evals, vecs, 30, scaled=True) and auto_WKS(evals, vecs, 30, "
         "scaled=True) on an explicit spectrum (rows = eigenvector values at 8 vertices); made by "
         "`bench/peers.sh --fixture`",
-        "pyfmaps": getattr(pyFM, "__version__", "?"),
+        "pyfmaps": version("pyfmaps"),
         "evals": evals.tolist(),
         "rows": vecs.tolist(),
         "hks": np.asarray(hks).tolist(),
@@ -359,7 +390,7 @@ def main():
     if status:
         head += ["", "Install status:", "", "```", status, "```"]
     body = table(bm, results, k)
-    text = "\n".join(head) + "\n" + body + "\n"
+    text = "\n".join(head) + "\n" + targets(bm, results, k) + "\n" + body + "\n"
     print(text)
     if a.write_doc:
         with open(a.write_doc, "w") as fh:
