@@ -24,7 +24,8 @@ use std::time::Instant;
 
 /// Arguments of `bodymark bench`.
 ///
-/// Times each primitive (best of --repeat runs, wall-clock seconds) on two generated meshes —
+/// Times each primitive (best of --repeat runs; wall-clock and CPU seconds per call, each run
+/// repeating a fast primitive for at least 0.2 s) on two generated meshes —
 /// a bumpy sphere simplified to 2048 and to 7000 vertices — and on every --mesh given:
 /// cotangent Laplacian and mass, k eigenpairs by shift-invert block Lanczos (factorisation
 /// included), HKS/SI-HKS/WKS (30 each) from them, the 10 curvature descriptors, normals, the
@@ -139,8 +140,10 @@ fn cpu_seconds() -> Option<f64> {
     Some(total as f64 * 1e-9)
 }
 
-/// Best wall-clock and best CPU seconds of `repeat` runs of `f`, and its last result. CPU time
-/// is robust to other programs sharing the machine; wall time is used where it is unavailable.
+/// Best wall-clock and best CPU seconds per call over `repeat` runs of `f`, and its last
+/// result. Each run calls `f` until at least 0.2 s have passed (once for slow primitives), so
+/// short primitives are timed well above the clock's resolution. CPU time is robust to other
+/// programs sharing the machine; wall time is used where it is unavailable.
 fn best<T>(repeat: u64, mut f: impl FnMut() -> T) -> (Timing, T) {
     let mut t = Timing {
         wall: f64::INFINITY,
@@ -150,15 +153,21 @@ fn best<T>(repeat: u64, mut f: impl FnMut() -> T) -> (Timing, T) {
     for _ in 0..repeat {
         let c = cpu_seconds();
         let s = Instant::now();
-        let r = f();
+        let mut calls = 0u32;
+        loop {
+            out = Some(std::hint::black_box(f()));
+            calls += 1;
+            if s.elapsed().as_secs_f64() >= 0.2 {
+                break;
+            }
+        }
         let wall = s.elapsed().as_secs_f64();
         let cpu = match (c, cpu_seconds()) {
             (Some(a), Some(b)) => b - a,
             _ => wall,
         };
-        t.wall = t.wall.min(wall);
-        t.cpu = t.cpu.min(cpu);
-        out = Some(r);
+        t.wall = t.wall.min(wall / calls as f64);
+        t.cpu = t.cpu.min(cpu / calls as f64);
     }
     (t, out.expect("repeat ≥ 1"))
 }
