@@ -465,6 +465,16 @@ mod tests {
         let (tr, te) = ds.subject_split(0.3, 1);
         assert_eq!(te.len(), 9);
         assert_eq!(tr.len() + te.len(), 30);
+        for &i in &te {
+            assert!(tr
+                .iter()
+                .all(|&j| ds.samples[i].subject != ds.samples[j].subject));
+        }
+        assert_eq!(
+            (tr.clone(), te.clone()),
+            ds.subject_split(0.3, 1),
+            "deterministic"
+        );
     }
 
     #[test]
