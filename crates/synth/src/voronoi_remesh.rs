@@ -15,7 +15,6 @@
 use glam::DVec3;
 use rand::seq::SliceRandom;
 use rand::Rng;
-use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap, HashSet};
 
 /// Fine vertices wanted per seed before subdividing stops (at most two levels).
@@ -132,43 +131,48 @@ pub fn levels_for(coarse: usize, k: usize) -> usize {
     l
 }
 
-#[derive(Copy, Clone, PartialEq)]
-struct Item(f64, u32);
-impl Eq for Item {}
-impl Ord for Item {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+/// The length of every fine edge, in the order of the CSR adjacency (`w[e]` for `adj[e]`).
+fn edge_lengths(top: &FineTopology, p: &[DVec3]) -> Vec<f64> {
+    let mut w = Vec::with_capacity(top.adj.len());
+    for v in 0..p.len() {
+        w.extend(
+            top.neighbours(v)
+                .iter()
+                .map(|&u| (p[u as usize] - p[v]).length()),
+        );
     }
-}
-impl PartialOrd for Item {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
+    w
 }
 
-/// Multi-source Dijkstra: the seed index owning each fine vertex.
-fn regions(top: &FineTopology, p: &[DVec3], seeds: &[u32]) -> Vec<u32> {
-    let n = p.len();
+/// Multi-source Dijkstra over the fine edges (lengths `w` from [`edge_lengths`]): the seed
+/// index owning each fine vertex. Ties pop the smaller vertex first (deterministic).
+fn regions(top: &FineTopology, w: &[f64], seeds: &[u32]) -> Vec<u32> {
+    use std::cmp::Reverse;
+    let n = top.vertex_count();
     let mut dist = vec![f64::INFINITY; n];
     let mut owner = vec![u32::MAX; n];
-    let mut heap = BinaryHeap::with_capacity(n);
+    // Distances are finite and non-negative, so their bit patterns order like the values:
+    // the heap compares plain integers.
+    let mut heap: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::with_capacity(n);
     for (i, &s) in seeds.iter().enumerate() {
         dist[s as usize] = 0.0;
         owner[s as usize] = i as u32;
-        heap.push(Item(0.0, s));
+        heap.push(Reverse((0f64.to_bits(), s)));
     }
-    while let Some(Item(d, v)) = heap.pop() {
+    while let Some(Reverse((bits, v))) = heap.pop() {
         let v = v as usize;
+        let d = f64::from_bits(bits);
         if d > dist[v] {
             continue;
         }
-        for &u in top.neighbours(v) {
+        let (a, b) = (top.adj_start[v] as usize, top.adj_start[v + 1] as usize);
+        for (&u, &len) in top.adj[a..b].iter().zip(&w[a..b]) {
             let u = u as usize;
-            let nd = d + (p[u] - p[v]).length();
+            let nd = d + len;
             if nd < dist[u] {
                 dist[u] = nd;
                 owner[u] = owner[v];
-                heap.push(Item(nd, u as u32));
+                heap.push(Reverse((nd.to_bits(), u as u32)));
             }
         }
     }
@@ -269,7 +273,8 @@ pub fn resample<R: Rng>(top: &FineTopology, coarse: &[DVec3], k: usize, rng: &mu
     }
     // one Lloyd step (when regions are large enough for it to matter): move each seed to its
     // region's vertex nearest the region centroid
-    let owner = regions(top, &p, &seeds);
+    let w = edge_lengths(top, &p);
+    let owner = regions(top, &w, &seeds);
     if n < 8 * seeds.len() {
         return dual(top, &p, &seeds, &owner);
     }
@@ -290,7 +295,7 @@ pub fn resample<R: Rng>(top: &FineTopology, coarse: &[DVec3], k: usize, rng: &mu
         }
     }
     let seeds: Vec<u32> = best.iter().map(|b| b.1).collect();
-    let owner = regions(top, &p, &seeds);
+    let owner = regions(top, &w, &seeds);
     dual(top, &p, &seeds, &owner)
 }
 
