@@ -482,9 +482,9 @@ pub fn repair(mesh: Mesh, options: &RepairOptions) -> Result<(Mesh, RepairReport
 
 /// Merge vertices closer than `dist` (clusters of vertices linked by such pairs; each
 /// cluster keeps its lowest-index vertex). Identical positions are merged first through a
-/// hash of their bits; the remaining distinct positions are bucketed in a grid of cells of
-/// size `dist` and compared with the 27 neighbouring cells, so the cost is `O(V)` expected
-/// (no worst case on flat or axis-aligned meshes). `dist == 0` merges identical positions
+/// hash of their bits; the remaining distinct positions are sorted into grid cells of size
+/// `dist` and compared with the 27 neighbouring cells by a sweep (no worst case on flat or
+/// axis-aligned meshes, unlike a sweep along one axis). `dist == 0` merges identical positions
 /// only. Returns the number of vertices merged away.
 fn merge_vertices(w: &mut Work, dist: f64) -> usize {
     let m = &mut w.mesh;
@@ -510,7 +510,13 @@ fn merge_vertices(w: &mut Work, dist: f64) -> usize {
         }
     }
     drop(first);
-    // 2. Distinct positions within `dist`: grid cells of size `dist`, 27 neighbours.
+    // 2. Distinct positions within `dist`: grid cells of size `dist`. The distinct vertices
+    //    are sorted by cell (x, y, z, then index); a partner of a vertex lies in one of the 27
+    //    neighbouring cells, and each pair is found once from the vertex whose cell column
+    //    (x, y) comes first: its own column (cells z .. z+1, later vertices) and the columns
+    //    (x, y+1), (x+1, y-1), (x+1, y), (x+1, y+1) (cells z-1 .. z+1). In sorted order the
+    //    start of each of those ranges only moves forward, so five pointers sweep the list
+    //    once: O(V log V) for the sort plus the pairs checked, memory accessed in order.
     if dist > 0.0 && dist.is_finite() && distinct.len() > 1 {
         let inv = 1.0 / dist;
         // `as i64` saturates, so absurd ratios only crowd a cell, never wrap.
@@ -518,32 +524,39 @@ fn merge_vertices(w: &mut Work, dist: f64) -> usize {
             let c = (q * inv).floor();
             [c.x as i64, c.y as i64, c.z as i64]
         };
-        let mut grid: FxHashMap<[i64; 3], Vec<u32>> =
-            FxHashMap::with_capacity_and_hasher(distinct.len(), Default::default());
-        for &v in &distinct {
-            grid.entry(cell(p[v as usize])).or_default().push(v);
-        }
+        let mut keyed: Vec<([i64; 3], u32)> =
+            distinct.iter().map(|&v| (cell(p[v as usize]), v)).collect();
+        keyed.sort_unstable();
         let d2 = dist * dist;
-        for &v in &distinct {
+        const COLUMNS: [(i64, i64); 5] = [(0, 0), (0, 1), (1, -1), (1, 0), (1, 1)];
+        let mut ptr = [0usize; 5];
+        for i in 0..keyed.len() {
+            let ([cx, cy, cz], v) = keyed[i];
             let q = p[v as usize];
-            let c = cell(q);
-            for dx in -1..=1i64 {
-                for dy in -1..=1i64 {
-                    for dz in -1..=1i64 {
-                        let k = [
-                            c[0].saturating_add(dx),
-                            c[1].saturating_add(dy),
-                            c[2].saturating_add(dz),
-                        ];
-                        let Some(list) = grid.get(&k) else { continue };
-                        // Each pair once: only partners with a smaller index.
-                        for &u in list.iter().take_while(|&&u| u < v) {
-                            if p[u as usize].distance_squared(q) <= d2 {
-                                uf.union(u, v);
-                                any = true;
-                            }
-                        }
+            for (slot, &(dx, dy)) in COLUMNS.iter().enumerate() {
+                let col = [cx.saturating_add(dx), cy.saturating_add(dy)];
+                let (from, to) = if slot == 0 {
+                    ([cx, cy, cz], [cx, cy, cz.saturating_add(1)])
+                } else {
+                    (
+                        [col[0], col[1], cz.saturating_sub(1)],
+                        [col[0], col[1], cz.saturating_add(1)],
+                    )
+                };
+                let mut j = if slot == 0 { i + 1 } else { ptr[slot] };
+                while j < keyed.len() && keyed[j].0 < from {
+                    j += 1;
+                }
+                if slot != 0 {
+                    ptr[slot] = j;
+                }
+                while j < keyed.len() && keyed[j].0 <= to {
+                    let u = keyed[j].1;
+                    if p[u as usize].distance_squared(q) <= d2 {
+                        uf.union(u, v);
+                        any = true;
                     }
+                    j += 1;
                 }
             }
         }

@@ -167,6 +167,47 @@ fn flat_axis_aligned_soup_merges_like_brute_force() {
 }
 
 #[test]
+fn random_cloud_merges_like_brute_force_in_every_direction() {
+    // 400 points in a unit cube, merge distance comparable to their spacing: pairs across
+    // cell boundaries in all 26 directions, chains, and crowded cells.
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let positions: Vec<DVec3> = (0..400)
+        .map(|_| DVec3::new(next(), next(), next()))
+        .collect();
+    for d in [0.02, 0.05, 0.11] {
+        let want = brute_force_clusters(&positions, d);
+        let faces: Vec<[u32; 3]> = (0..398u32).map(|i| [i, i + 1, i + 2]).collect();
+        let mut w = Work {
+            mesh: Mesh {
+                positions: positions.clone(),
+                faces: faces.clone(),
+                ..Default::default()
+            },
+            vertex_map: Vec::new(),
+            face_map: Vec::new(),
+            flipped: Vec::new(),
+        };
+        let merged = merge_vertices(&mut w, d);
+        let expect = want
+            .iter()
+            .enumerate()
+            .filter(|(v, &t)| t as usize != *v)
+            .count();
+        assert!(expect > 0, "d = {d}: the case must merge something");
+        assert_eq!(merged, expect, "d = {d}");
+        for (a, b) in w.mesh.faces.iter().zip(&faces) {
+            assert_eq!(*a, b.map(|v| want[v as usize]), "d = {d}");
+        }
+    }
+}
+
+#[test]
 fn invalid_input_is_an_error() {
     let mut m = shapes::icosphere(1.0, 1);
     m.positions[7].y = f64::NAN;
