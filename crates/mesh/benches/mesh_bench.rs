@@ -5,6 +5,11 @@
 //! cargo bench -p bodymark-mesh --bench mesh_bench -- io      # only names containing "io"
 //! ```
 //! Prints the best of a few runs for each case; record the machine with the numbers.
+//!
+//! Last figures (2-core project machine shared with other jobs, load average 5–7, so wall
+//! times are pessimistic): `simplify` 199,082 → 2,002 vertices in 0.55–0.72 s (default) and
+//! 0.74–1.0 s (seeded); `analysis` on 998,286 vertices: topology 1.4–2.2 s, orientation
+//! guesses 1.1 s, repair of the clean mesh 10.6 s, weld of its 6M-corner soup 14.6 s.
 
 use bodymark_mesh::bvh::Bvh;
 use bodymark_mesh::repair::{repair, RepairOptions};
