@@ -3,8 +3,13 @@
 //!
 //! ```text
 //! cargo run --release -p bodymark-segment --example experiment -- train MODEL N SEED
-//! cargo run --release -p bodymark-segment --example experiment -- eval MODEL N SEED
+//! cargo run --release -p bodymark-segment --example experiment -- eval MODEL N SEED [SMOOTHNESS|-]
 //! ```
+//!
+//! `eval` makes N unseen bodies (seed SEED: other subjects than the training seeds; all pose
+//! families; resolutions cycling through 1.2k … 15k vertices; every other body with scanner
+//! holes; each under a random rotation and translation) and prints Markdown tables of the
+//! acceptance figures per condition, then every failing body.
 use bodymark_mesh::{DMat3, DQuat, DVec3, Mesh};
 use bodymark_segment::eval::{area_accuracy, left_right};
 use bodymark_segment::{train_meshes, LabelledMesh, Segmenter, TrainOptions};
@@ -63,6 +68,69 @@ fn random_rotation(rng: &mut impl Rng) -> DMat3 {
     DMat3::from_quat(q)
 }
 
+/// One evaluated body.
+struct Row {
+    index: usize,
+    family: String,
+    vertices: usize,
+    holes: bool,
+    acc: f64,
+    lr: bool,
+    swapped: Vec<usize>,
+    up: f64,
+    front: f64,
+    world_up: f64,
+    world_front: f64,
+    secs: f64,
+    conf: (f64, f64),
+    warnings: Vec<String>,
+}
+
+/// The true body frame of a synthetic body from its skeleton, in the spirit of paper 000
+/// §3.2: up from the middle of the hip joints to the middle of the shoulder joints, left along
+/// the hip joints (made orthogonal to up), front = left × up.
+fn torso_frame(s: &SynthSample) -> (DVec3, DVec3) {
+    let j = |n: &str| {
+        s.joints
+            .iter()
+            .find(|(m, _)| m == n)
+            .map(|x| x.1)
+            .unwrap_or_else(|| panic!("joint {n}"))
+    };
+    let hips = (j("upperleg01.L") + j("upperleg01.R")) / 2.0;
+    let shoulders = (j("upperarm01.L") + j("upperarm01.R")) / 2.0;
+    let up = (shoulders - hips).normalize();
+    let left = j("upperleg01.L") - j("upperleg01.R");
+    let left = (left - up * left.dot(up)).normalize();
+    (up, left.cross(up))
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+/// One Markdown table row.
+fn summary(rs: &[&Row], name: &str) {
+    if rs.is_empty() {
+        return;
+    }
+    let k = rs.len() as f64;
+    let frac = |f: &dyn Fn(&Row) -> bool| 100.0 * rs.iter().filter(|r| f(r)).count() as f64 / k;
+    println!(
+        "| {name} | {} | {:.2}% | {:.2}% | {:.0}% | {:.1}% | {:.1}% | {:.2}° | {:.1}% | {:.2}° |",
+        rs.len(),
+        100.0 * rs.iter().map(|r| r.acc).sum::<f64>() / k,
+        100.0 * rs.iter().map(|r| r.acc).fold(1.0, f64::min),
+        frac(&|r| r.acc >= 0.95),
+        frac(&|r| r.lr),
+        frac(&|r| r.up <= 5.0),
+        median(rs.iter().map(|r| r.up).collect()),
+        frac(&|r| r.front <= 10.0),
+        median(rs.iter().map(|r| r.front).collect()),
+    );
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let a = AssetPaths::discover(None).unwrap();
@@ -109,7 +177,7 @@ fn main() {
         }
         "eval" => {
             let mut seg = Segmenter::read(path).unwrap();
-            if let Some(l) = args.get(5) {
+            if let Some(l) = args.get(5).filter(|l| *l != "-") {
                 let mut o = seg.options().clone();
                 o.mrf.smoothness = l.parse().unwrap();
                 seg.set_options(o);
@@ -117,10 +185,11 @@ fn main() {
             let samples = make(&gens, &gens_h, seed, n, 2);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let rots: Vec<DMat3> = (0..n).map(|_| random_rotation(&mut rng)).collect();
-            let res: Vec<(String, f64, bool, f64, f64, f64, usize, Vec<String>)> = samples
+            let res: Vec<Row> = samples
                 .par_iter()
+                .enumerate()
                 .zip(&rots)
-                .map(|(s, r)| {
+                .map(|((i, s), r)| {
                     let mut mesh: Mesh = s.mesh.clone();
                     mesh.transform(*r, DVec3::new(0.3, -2.0, 1.0));
                     let t = Instant::now();
@@ -128,65 +197,115 @@ fn main() {
                     let secs = t.elapsed().as_secs_f64();
                     let acc = area_accuracy(&mesh, &s.parts8, &out.parts8);
                     let lr = left_right(&mesh, &s.parts14, &out.parts14);
-                    let up = out.frame.up_error_deg(*r * DVec3::Z);
-                    let front = out.frame.front_error_deg(*r * -DVec3::Y);
-                    let w: Vec<String> = out
-                        .warnings
-                        .iter()
-                        .map(|w| format!("{w:?}").chars().take(40).collect())
-                        .collect();
-                    (
-                        s.meta.pose.family.name().to_string(),
+                    let (tu, tf) = torso_frame(s);
+                    let up = out.frame.up_error_deg(*r * tu);
+                    let front = out.frame.front_error_deg(*r * tf);
+                    let world_up = out.frame.up_error_deg(*r * DVec3::Z);
+                    let world_front = out.frame.front_error_deg(*r * -DVec3::Y);
+                    Row {
+                        index: i,
+                        family: s.meta.pose.family.name().to_string(),
+                        vertices: RES[i % RES.len()],
+                        holes: i % 2 == 0,
                         acc,
-                        lr.correct,
+                        lr: lr.correct,
+                        swapped: lr.swapped.clone(),
                         up,
                         front,
+                        world_up,
+                        world_front,
                         secs,
-                        s.mesh.vertex_count(),
-                        w,
-                    )
+                        conf: (out.confidence.segmentation, out.confidence.frame),
+                        warnings: out.warnings.iter().map(|w| w.to_string()).collect(),
+                    }
                 })
                 .collect();
-            let mut fams: Vec<String> = res.iter().map(|r| r.0.clone()).collect();
+            println!("| condition | bodies | accuracy (mean) | accuracy (min) | ≥95% | L/R correct | up ≤5° | up median | front ≤10° | front median |");
+            println!("|---|---|---|---|---|---|---|---|---|---|");
+            let mut fams: Vec<String> = res.iter().map(|r| r.family.clone()).collect();
             fams.sort();
             fams.dedup();
-            let summary = |rs: &[&(String, f64, bool, f64, f64, f64, usize, Vec<String>)],
-                           name: &str| {
-                let k = rs.len() as f64;
-                let acc = rs.iter().map(|r| r.1).sum::<f64>() / k;
-                let minacc = rs.iter().map(|r| r.1).fold(1.0, f64::min);
-                let lr = rs.iter().filter(|r| r.2).count() as f64 / k;
-                let up = rs.iter().filter(|r| r.3 <= 5.0).count() as f64 / k;
-                let fr = rs.iter().filter(|r| r.4 <= 10.0).count() as f64 / k;
-                let upm = {
-                    let mut v: Vec<f64> = rs.iter().map(|r| r.3).collect();
-                    v.sort_by(|a, b| a.total_cmp(b));
-                    v[v.len() / 2]
-                };
-                let frm = {
-                    let mut v: Vec<f64> = rs.iter().map(|r| r.4).collect();
-                    v.sort_by(|a, b| a.total_cmp(b));
-                    v[v.len() / 2]
-                };
-                println!("{name:>14} n={:3} acc {:.4} (min {:.3}) lr {:.3} up<5 {:.3} (med {:.1}) front<10 {:.3} (med {:.1})", rs.len(), acc, minacc, lr, up, upm, fr, frm);
-            };
+            summary(&res.iter().collect::<Vec<_>>(), "**all**");
             for f in &fams {
-                let rs: Vec<_> = res.iter().filter(|r| &r.0 == f).collect();
-                summary(&rs, f);
+                summary(
+                    &res.iter().filter(|r| &r.family == f).collect::<Vec<_>>(),
+                    f,
+                );
             }
-            let all: Vec<_> = res.iter().collect();
-            summary(&all, "ALL");
-            let t: f64 = res.iter().map(|r| r.5).sum::<f64>() / res.len() as f64;
-            println!("mean time {t:.3}s (parallel)");
-            if args.get(6).is_some() {
-                for r in &res {
-                    if r.1 < 0.93 || !r.2 || r.3 > 5.0 || r.4 > 10.0 {
-                        println!(
-                            "  {} acc {:.3} lr {} up {:.1} front {:.1} v {} {:?}",
-                            r.0, r.1, r.2, r.3, r.4, r.6, r.7
-                        );
-                    }
-                }
+            for k in RES {
+                summary(
+                    &res.iter().filter(|r| r.vertices == k).collect::<Vec<_>>(),
+                    &format!("~{k} vertices"),
+                );
+            }
+            summary(
+                &res.iter().filter(|r| r.holes).collect::<Vec<_>>(),
+                "with holes",
+            );
+            summary(
+                &res.iter().filter(|r| !r.holes).collect::<Vec<_>>(),
+                "without holes",
+            );
+            println!();
+            println!("Against the world axes (+Z up, -Y front), standing families only:");
+            println!();
+            println!("| condition | bodies | up ≤5° | up median | front ≤10° | front median |");
+            println!("|---|---|---|---|---|---|");
+            let standing = [
+                "a_pose",
+                "t_pose",
+                "relaxed",
+                "walk",
+                "arms_raised",
+                "arms_crossed",
+                "hands_on_hips",
+                "asymmetric",
+                "twisting",
+                "rest",
+            ];
+            for f in fams.iter().filter(|f| standing.contains(&f.as_str())) {
+                let rs: Vec<&Row> = res.iter().filter(|r| &r.family == f).collect();
+                let k = rs.len() as f64;
+                println!(
+                    "| {f} | {} | {:.1}% | {:.2}° | {:.1}% | {:.2}° |",
+                    rs.len(),
+                    100.0 * rs.iter().filter(|r| r.world_up <= 5.0).count() as f64 / k,
+                    median(rs.iter().map(|r| r.world_up).collect()),
+                    100.0 * rs.iter().filter(|r| r.world_front <= 10.0).count() as f64 / k,
+                    median(rs.iter().map(|r| r.world_front).collect()),
+                );
+            }
+            let t: f64 = res.iter().map(|r| r.secs).sum::<f64>() / res.len() as f64;
+            println!();
+            println!("mean time per body {t:.3} s (two bodies at a time)");
+            let lo = |r: &Row| r.conf.0.min(r.conf.1) < 0.5;
+            let bad = |r: &Row| r.acc < 0.95 || !r.lr || r.up > 5.0 || r.front > 10.0;
+            println!(
+                "low confidence (< 0.5): {} of {} bodies; of the {} failing bodies, {} had low confidence or a warning",
+                res.iter().filter(|r| lo(r)).count(),
+                res.len(),
+                res.iter().filter(|r| bad(r)).count(),
+                res.iter().filter(|r| bad(r) && (lo(r) || !r.warnings.is_empty())).count()
+            );
+            println!();
+            println!("failures (accuracy < 95%, L/R wrong, up > 5° or front > 10°):");
+            println!();
+            for r in res.iter().filter(|r| bad(r)) {
+                println!(
+                    "- #{} {} {} v{}: acc {:.3}, L/R {}{}, up {:.1}°, front {:.1}°, confidence {:.2}/{:.2}; {}",
+                    r.index,
+                    r.family,
+                    if r.holes { "holes" } else { "closed" },
+                    r.vertices,
+                    r.acc,
+                    if r.lr { "ok" } else { "WRONG" },
+                    if r.swapped.is_empty() { String::new() } else { format!(" (swapped {:?})", r.swapped) },
+                    r.up,
+                    r.front,
+                    r.conf.0,
+                    r.conf.1,
+                    r.warnings.join(" | ")
+                );
             }
         }
         _ => panic!("train|eval"),

@@ -4,7 +4,9 @@
 //! the feet: each leg is first *straightened* to the standard pose — the shank is rotated onto
 //! the thigh's direction, then the thigh onto `−up`, each by the smallest rotation, carrying the
 //! foot bone (ankle → foot tip) along — and the straightened foot, made orthogonal to `up`,
-//! points forward. The two feet are averaged; `left = up × front`.
+//! points forward. The two feet are averaged, then averaged with the front of the hip axis
+//! (`(hip_a − hip_b) × up`, signed by the feet), and `left = up × front`. `up` itself is the
+//! mean of the bone direction and the major axis of the torso surface.
 //!
 //! Each symmetric segment then takes the side of the **chain** it belongs to, decided by where
 //! the chain attaches to the torso (the shoulder or hip point projected on `left`), not by
@@ -20,6 +22,10 @@ use bodymark_mesh::{DQuat, DVec3, Mesh};
 
 /// The feet may disagree by this much (degrees) before a warning.
 pub const FEET_TOLERANCE_DEG: f64 = 45.0;
+
+/// Smallest angle (degrees) between the shank and the foot bone (ankle → foot tip) for a foot
+/// to count as one.
+pub const MIN_FOOT_ANGLE_DEG: f64 = 25.0;
 
 /// Frame, sides and skeleton of a segmentation.
 #[derive(Debug, Clone)]
@@ -39,12 +45,18 @@ pub struct Alignment {
 }
 
 /// The forward direction of one straightened leg (Luo & Feng's standard-pose rotation), or
-/// `None` when the leg lacks a knee, ankle or foot tip.
+/// `None` when the leg lacks a knee, ankle or foot tip, or its foot bone leaves the shank at
+/// less than [`MIN_FOOT_ANGLE_DEG`].
 pub fn straightened_foot(leg: &Chain, up: DVec3) -> Option<DVec3> {
     let (h, k, a, t) = (leg.attach?, leg.middle?, leg.distal?, leg.tip?);
     let thigh = (k - h).try_normalize()?;
     let shank = (a - k).try_normalize()?;
     let foot = t - a;
+    // A foot leaves the shank at an angle; a "foot" that only continues the shank is the cut
+    // end of a leg (a scan without feet), and gives no front.
+    if angle_deg(foot, shank) < MIN_FOOT_ANGLE_DEG {
+        return None;
+    }
     let r1 = DQuat::from_rotation_arc(shank, thigh);
     let r2 = DQuat::from_rotation_arc(thigh, -up);
     let f = r2 * (r1 * foot);
@@ -78,6 +90,12 @@ pub fn align(
             }
         }
     };
+    // Refined by the major axis of the torso surface, which rests on the whole torso rather
+    // than on four boundary centres (measured on unseen synthetic bodies: more bodies within
+    // 5°, reports/segment).
+    let up = torso_axis(mesh, labels8, up)
+        .and_then(|a| (a + up).try_normalize())
+        .unwrap_or(up);
     // Front from the feet.
     let fwd: Vec<DVec3> = sk
         .legs
@@ -108,6 +126,23 @@ pub fn align(
             fallback_front(mesh, up, sk)
         }
     };
+    // The front as seen from the hips: the hip axis × up, on the feet's side.
+    let hips_front = match sk.legs.as_slice() {
+        [a, b] => match (a.attach, b.attach) {
+            (Some(x), Some(y)) => {
+                let f = (x - y).cross(up).try_normalize();
+                f.map(|f| if f.dot(front) < 0.0 { -f } else { f })
+                    .filter(|f| angle_deg(*f, front) < 60.0)
+            }
+            _ => None,
+        },
+        _ => None,
+    };
+    // The feet break the symmetry and give a front; the hip axis gives another, independent
+    // of how the feet turn out; their mean is steadier than either (reports/segment).
+    let front = hips_front
+        .and_then(|h| (h + front).try_normalize())
+        .unwrap_or(front);
     let origin = sk.p1_prime.unwrap_or(centroid);
     let frame = BodyFrame::from_up_front(up, front, origin).unwrap_or_else(|| {
         BodyFrame::from_up_front(up, up.any_orthonormal_vector(), origin).expect("orthogonal")
@@ -238,6 +273,38 @@ pub fn align(
         warnings,
         feet_angle,
     }
+}
+
+/// The major axis of the torso surface (area-weighted covariance of the torso vertices),
+/// pointed like `guess`; `None` without a torso or when the axis is more than 40° from `guess`.
+fn torso_axis(mesh: &Mesh, labels8: &[i32], guess: DVec3) -> Option<DVec3> {
+    let areas = crate::eval::vertex_areas(mesh);
+    let (mut w, mut c) = (0.0, DVec3::ZERO);
+    for v in 0..mesh.vertex_count() {
+        if labels8[v] == anatomy::TORSO as i32 {
+            w += areas[v];
+            c += mesh.positions[v] * areas[v];
+        }
+    }
+    if !(w > 0.0) {
+        return None;
+    }
+    let c = c / w;
+    let mut m = bodymark_mesh::DMat3::ZERO;
+    for v in 0..mesh.vertex_count() {
+        if labels8[v] == anatomy::TORSO as i32 {
+            let d = mesh.positions[v] - c;
+            m += bodymark_mesh::DMat3::from_cols(d * d.x, d * d.y, d * d.z) * areas[v];
+        }
+    }
+    let mut e = guess;
+    for _ in 0..100 {
+        e = (m * e).try_normalize()?;
+    }
+    if e.dot(guess) < 0.0 {
+        e = -e;
+    }
+    (angle_deg(e, guess) < 40.0).then_some(e)
 }
 
 /// Without feet: the knees' bending direction is forward when the legs are bent; otherwise

@@ -101,8 +101,20 @@ pub fn prepare(input: &Mesh, target: usize, resample: bool) -> Result<Working> {
         .iter()
         .map(|&o| source_to_input[o as usize])
         .collect();
-    // Simplification can leave vertices on no face; the working mesh must not have them.
-    let (mesh, kept) = s.mesh.submesh(|_| true);
+    // Simplification can leave vertices on no face, and can cut off small islands (e.g. a
+    // sliver between two scanner holes); the working mesh keeps only its largest connected
+    // piece (islands take the nearest label in `transfer`).
+    let (wc, wcount) = bodymark_spectral::topology::connected_components(&s.mesh);
+    let mut warea = vec![0.0; wcount];
+    for (f, t) in s.mesh.faces.iter().enumerate() {
+        warea[wc[t[0] as usize] as usize] += s.mesh.face_area(f);
+    }
+    let wlargest = (0..wcount)
+        .max_by(|&a, &b| warea[a].total_cmp(&warea[b]).then(b.cmp(&a)))
+        .expect("at least one face");
+    let (mesh, kept) = s
+        .mesh
+        .submesh(|f| wc[s.mesh.faces[f][0] as usize] as usize == wlargest);
     let input_vertex: Vec<Option<u32>> = kept
         .iter()
         .map(|&k| input_vertex_at(&input_vertex, k))

@@ -1,0 +1,154 @@
+//! Failure detection on damaged synthetic bodies: a body without feet and a body with one foot
+//! turned sideways (feet that disagree) must each give a clear warning and a lower confidence
+//! than the intact body — never a silent answer. (Merged limbs at the label level:
+//! `cleanup::tests::a_thigh_touching_two_shanks_is_split`.)
+//!
+//! Needs the body assets (`BODYMARK_ASSETS`, set by `scripts/test.sh`); skips when they are
+//! missing.
+
+use bodymark_mesh::{DMat3, DVec3, Mesh};
+use bodymark_segment::{Segmentation, Segmenter, Warning};
+use bodymark_synth::{AssetPaths, BodyModel, Generator, PoseFamily, SynthOptions, SynthSample};
+use std::sync::OnceLock;
+
+/// parts14 indices (catalog order).
+const FOOT_L: i32 = 12;
+/// parts8 index of the foot.
+const FOOT: i32 = 7;
+
+fn body() -> Option<&'static SynthSample> {
+    static BODY: OnceLock<Option<SynthSample>> = OnceLock::new();
+    BODY.get_or_init(|| {
+        let assets = match AssetPaths::discover(None) {
+            Ok(a) => a,
+            Err(e) => {
+                assert!(
+                    std::env::var_os("BODYMARK_ASSETS").is_none(),
+                    "BODYMARK_ASSETS is set but the assets do not load: {e}"
+                );
+                eprintln!("skipping: body assets missing (run scripts/fetch-assets.sh)");
+                return None;
+            }
+        };
+        let model = BodyModel::load(&assets).expect("assets load");
+        let opts = SynthOptions {
+            vertices: Some(3000),
+            poses: vec![PoseFamily::APose],
+            ..SynthOptions::default()
+        };
+        Some(Generator::new(&model, opts).sample(7, 3).expect("sample"))
+    })
+    .as_ref()
+}
+
+fn segment(mesh: &Mesh) -> Segmentation {
+    Segmenter::default_model()
+        .expect("embedded model")
+        .segment(mesh)
+        .expect("segments")
+}
+
+fn has(r: &Segmentation, f: impl Fn(&Warning) -> bool) -> bool {
+    r.warnings.iter().any(f)
+}
+
+/// The mesh without the faces that touch a vertex of `drop`, unused vertices removed.
+fn without(mesh: &Mesh, drop: impl Fn(usize) -> bool) -> Mesh {
+    let faces: Vec<[u32; 3]> = mesh
+        .faces
+        .iter()
+        .filter(|f| !f.iter().any(|&v| drop(v as usize)))
+        .copied()
+        .collect();
+    let mut map = vec![u32::MAX; mesh.vertex_count()];
+    let mut positions = Vec::new();
+    for f in &faces {
+        for &v in f {
+            if map[v as usize] == u32::MAX {
+                map[v as usize] = positions.len() as u32;
+                positions.push(mesh.positions[v as usize]);
+            }
+        }
+    }
+    let faces = faces.iter().map(|f| f.map(|v| map[v as usize])).collect();
+    Mesh::new(positions, faces).expect("valid mesh")
+}
+
+#[test]
+fn the_intact_body_is_confident_and_warning_free() {
+    let Some(s) = body() else { return };
+    let r = segment(&s.mesh);
+    let acc = bodymark_segment::eval::area_accuracy(&s.mesh, &s.parts8, &r.parts8);
+    assert!(acc > 0.93, "accuracy {acc}");
+    assert!(bodymark_segment::eval::left_right(&s.mesh, &s.parts14, &r.parts14).correct);
+    assert!(r.frame.up_error_deg(DVec3::Z) < 5.0);
+    assert!(r.frame.front_error_deg(-DVec3::Y) < 10.0);
+    assert!(r.confidence.segmentation > 0.6, "{:?}", r.confidence);
+    assert!(r.confidence.frame > 0.8, "{:?}", r.confidence);
+    assert!(
+        !has(&r, |w| matches!(
+            w,
+            Warning::NoFeet
+                | Warning::OneFoot
+                | Warning::FeetDisagree { .. }
+                | Warning::MergedLimbs { .. }
+                | Warning::NotABody { .. }
+        )),
+        "{:?}",
+        r.warnings
+    );
+}
+
+#[test]
+fn a_body_without_feet_is_reported() {
+    let Some(s) = body() else { return };
+    let intact = segment(&s.mesh);
+    let mesh = without(&s.mesh, |v| s.parts8[v] == FOOT);
+    let r = segment(&mesh);
+    assert!(
+        has(&r, |w| matches!(w, Warning::NoFeet | Warning::OneFoot)),
+        "{:?}",
+        r.warnings
+    );
+    assert!(
+        r.confidence.frame < 0.7 * intact.confidence.frame,
+        "{:?} vs intact {:?}",
+        r.confidence,
+        intact.confidence
+    );
+}
+
+#[test]
+fn a_turned_foot_is_reported() {
+    let Some(s) = body() else { return };
+    let intact = segment(&s.mesh);
+    let ankle = s
+        .joints
+        .iter()
+        .find(|(n, _)| n == "foot.L")
+        .map(|j| j.1)
+        .expect("left ankle joint");
+    // Turn the left foot 100° about the vertical axis through the ankle.
+    let rot = DMat3::from_rotation_z(100f64.to_radians());
+    let mut mesh = s.mesh.clone();
+    for (v, p) in mesh.positions.iter_mut().enumerate() {
+        if s.parts14[v] == FOOT_L {
+            *p = ankle + rot * (*p - ankle);
+        }
+    }
+    let r = segment(&mesh);
+    assert!(
+        has(
+            &r,
+            |w| matches!(w, Warning::FeetDisagree { angle_deg } if *angle_deg > 45.0)
+        ),
+        "{:?}",
+        r.warnings
+    );
+    assert!(
+        r.confidence.frame < 0.7 * intact.confidence.frame,
+        "{:?} vs intact {:?}",
+        r.confidence,
+        intact.confidence
+    );
+}
