@@ -41,6 +41,9 @@ pub struct Args {
     /// Also draw the segmentation (front, side, back in the body frame) to this PNG.
     #[arg(long, value_name = "OUT.png")]
     pub render: Option<PathBuf>,
+    /// Height in pixels of each of the three views of --render (width 3/5 of it).
+    #[arg(long, value_name = "PX", default_value_t = 600, value_parser = clap::value_parser!(u32).range(100..=4000))]
+    pub size: u32,
     /// Also write the body frame, skeleton, confidence and warnings as JSON.
     #[arg(long, value_name = "OUT.json")]
     pub frame: Option<PathBuf>,
@@ -128,6 +131,7 @@ pub(crate) fn render_parts(
     r: &Segmentation,
     title: &str,
     out: &Path,
+    size: u32,
     force: bool,
 ) -> anyhow::Result<()> {
     use bodymark_render::{Coloring, RenderOptions, Renderer, View};
@@ -137,6 +141,8 @@ pub(crate) fn render_parts(
     };
     let opts = RenderOptions {
         views: vec![View::Front, View::Left, View::Back],
+        width: (size * 3 / 5).max(60),
+        height: size,
         up: Some(r.frame.up),
         front: Some(r.frame.front),
         title: Some(title.to_string()),
@@ -205,7 +211,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         bodymark_data::format::write_json(p, &v, args.force)?;
     }
     if let Some(p) = &args.render {
-        render_parts(&mesh, &r, &file.mesh, p, args.force)?;
+        render_parts(&mesh, &r, &file.mesh, p, args.size, args.force)?;
     }
     if !g.quiet {
         println!(
