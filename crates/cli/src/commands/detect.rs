@@ -135,13 +135,11 @@ pub(crate) fn choose(
     let Some(m) = preferred else {
         bail!("this build has no built-in model: pass --model F (train one with `bodymark train`)");
     };
-    if m.name.starts_with("random") || m.name.starts_with("template") {
-        if !g.quiet {
-            eprintln!(
-                "warning: no trained default model in this build; using the '{}' baseline, whose landmarks are not meaningful. Pass --model F from `bodymark train`.",
-                m.name
-            );
-        }
+    if (m.name.starts_with("random") || m.name.starts_with("template")) && !g.quiet {
+        eprintln!(
+            "warning: no trained default model in this build; using the '{}' baseline, whose landmarks are not meaningful. Pass --model F from `bodymark train`.",
+            m.name
+        );
     }
     let b = m.builtin.expect("filtered on builtin");
     Ok(Chosen {
