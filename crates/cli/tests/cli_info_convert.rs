@@ -1,24 +1,14 @@
 //! `bodymark info` and `bodymark convert` end to end, against the built binary.
 
+mod common;
 use bodymark_mesh::{io, shapes, DVec3, Mesh};
+use common::{bodymark, stderr};
 use serde_json::Value;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn bodymark(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bodymark"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run bodymark")
-}
+use std::process::Output;
 
 fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 fn info_json(path: &Path, dir: &Path) -> Value {

@@ -1,22 +1,11 @@
 //! `bodymark render` end to end: files in, PNG out, errors that name the problem.
 
+mod common;
 use bodymark_data::format::{LandmarkFile, LandmarkRecord, PartsFile};
 use bodymark_mesh::{shapes, DVec3};
 use bodymark_render::Image;
+use common::{bodymark, stderr};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn bodymark(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bodymark"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run bodymark")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// A sphere of radius 1 (Z up, facing −Y) saved as PLY, with two landmarks and two parts.
 fn fixture(dir: &Path) -> PathBuf {

@@ -2,22 +2,12 @@
 //! README's main-job command on `examples/body.ply`, never overwriting without `--force`, and
 //! bad input (empty mesh, a chair, a hand on its own) giving a clear error or low confidence.
 
+mod common;
 use bodymark_data::format::LandmarkFile;
 use bodymark_mesh::{io, shapes, DVec3, Mesh};
+use common::{bodymark, stderr};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn bodymark(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bodymark"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run bodymark")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use std::process::Output;
 
 fn example_body() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/body.ply")

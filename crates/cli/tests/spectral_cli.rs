@@ -1,21 +1,10 @@
 //! `bodymark describe`, `eigen`, `geodesic`, `canonical` and `bench` end to end, against the
 //! built binary, on small analytic meshes.
 
+mod common;
 use bodymark_mesh::{io, shapes};
+use common::{bodymark, stderr};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn bodymark(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bodymark"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run bodymark")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 fn ok(args: &[&str], dir: &Path) {
     let o = bodymark(args, dir);
