@@ -396,6 +396,8 @@ fn detect_one_mesh_writes_beside_it_and_never_overwrites() {
             "-q",
             "--units",
             "m",
+            "--method",
+            "random-vertex",
         ],
         tmp.path(),
     ));
@@ -403,7 +405,15 @@ fn detect_one_mesh_writes_beside_it_and_never_overwrites() {
     assert_eq!(csv.lines().next(), Some("name,x,y,z,vertex,confidence"));
     assert_eq!(csv.lines().count(), 9);
     ok(&bodymark(
-        &["detect", "scan.ply", "-o", "scan.pp", "-q"],
+        &[
+            "detect",
+            "scan.ply",
+            "-o",
+            "scan.pp",
+            "-q",
+            "--method",
+            "random-vertex",
+        ],
         tmp.path(),
     ));
     let pp = std::fs::read_to_string(tmp.path().join("scan.pp")).unwrap();
