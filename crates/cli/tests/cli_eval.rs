@@ -421,7 +421,15 @@ fn detect_one_mesh_writes_beside_it_and_never_overwrites() {
     assert_eq!(pp.matches("<point ").count(), 44);
     // The input is never the output.
     let e = err(&bodymark(
-        &["detect", "scan.ply", "-o", "scan.ply", "--force"],
+        &[
+            "detect",
+            "scan.ply",
+            "-o",
+            "scan.ply",
+            "--force",
+            "--method",
+            "random-vertex",
+        ],
         tmp.path(),
     ));
     assert!(e.contains("input mesh"), "{e}");
