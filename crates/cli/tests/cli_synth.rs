@@ -2,26 +2,13 @@
 //! clear errors. Needs the body assets (skips when they are missing and BODYMARK_ASSETS is
 //! unset; CI fetches them).
 
+mod common;
+use common::have_assets;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn bodymark() -> Command {
     Command::new(env!("CARGO_BIN_EXE_bodymark"))
-}
-
-fn have_assets() -> bool {
-    if std::env::var_os("BODYMARK_ASSETS").is_some() {
-        return true;
-    }
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    if repo
-        .join("assets/anny/data/mpfb2/3dobjs/base.obj")
-        .is_file()
-    {
-        return true;
-    }
-    eprintln!("skipping: body assets missing (run scripts/fetch-assets.sh)");
-    false
 }
 
 fn run_ok(args: &[&str]) -> String {

@@ -3,40 +3,14 @@
 //! training round trip needs the body assets (skips when they are missing and BODYMARK_ASSETS is
 //! unset).
 
+mod common;
 use bodymark_data::format::PartsFile;
 use bodymark_mesh::shapes;
-use std::path::Path;
-use std::process::{Command, Output};
-
-fn bodymark(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bodymark"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use common::{bodymark, have_assets, stderr};
+use std::process::Output;
 
 fn ok(o: &Output) {
     assert!(o.status.success(), "failed: {}", stderr(o));
-}
-
-fn have_assets() -> bool {
-    if std::env::var_os("BODYMARK_ASSETS").is_some() {
-        return true;
-    }
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    if repo
-        .join("assets/anny/data/mpfb2/3dobjs/base.obj")
-        .is_file()
-    {
-        return true;
-    }
-    eprintln!("skipping: body assets missing (run scripts/fetch-assets.sh)");
-    false
 }
 
 #[test]

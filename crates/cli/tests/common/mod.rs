@@ -17,3 +17,20 @@ pub fn bodymark(args: &[&str], dir: &Path) -> Output {
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// Whether the synthetic-body assets are there (`$BODYMARK_ASSETS` or `assets/anny`); says how
+/// to get them when they are not.
+pub fn have_assets() -> bool {
+    if std::env::var_os("BODYMARK_ASSETS").is_some() {
+        return true;
+    }
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    if repo
+        .join("assets/anny/data/mpfb2/3dobjs/base.obj")
+        .is_file()
+    {
+        return true;
+    }
+    eprintln!("skipping: body assets missing (run scripts/fetch-assets.sh)");
+    false
+}
