@@ -144,7 +144,19 @@ pub fn solve_rate(l: &bodymark_spectral::sparse::SparseMatrix, m: &[f64]) {
                 total += cpu_time() - t;
             }
             let per = total / (reps * b) as f64;
-            println!("  block {b:>3}: {:.3} ms per vector", per * 1e3);
+            let mut total_faer = 0.0;
+            for _ in 0..reps {
+                x.copy_from(&x0);
+                let t = cpu_time();
+                chol.solve_in_place_faer(x.as_mut());
+                total_faer += cpu_time() - t;
+            }
+            let per_faer = total_faer / (reps * b) as f64;
+            println!(
+                "  block {b:>3}: {:.3} ms per vector (faer's solve {:.3})",
+                per * 1e3,
+                per_faer * 1e3
+            );
         }
     }
 }
