@@ -10,6 +10,9 @@
 //! families; resolutions cycling through 1.2k … 15k vertices; every other body with scanner
 //! holes; each under a random rotation and translation) and prints Markdown tables of the
 //! acceptance figures per condition, then every failing body.
+//!
+//! `SEGMENT_FILL_HOLES=1` (or `0`) overrides `SegmentOptions::fill_holes` for `train` and
+//! `eval`.
 use bodymark_mesh::{DMat3, DQuat, DVec3, Mesh};
 use bodymark_segment::eval::{area_accuracy, left_right};
 use bodymark_segment::{train_meshes, LabelledMesh, Segmenter, TrainOptions};
@@ -156,6 +159,9 @@ fn main() {
                 })
                 .collect();
             let mut o = TrainOptions::default();
+            if let Ok(f) = std::env::var("SEGMENT_FILL_HOLES") {
+                o.segment.fill_holes = f == "1";
+            }
             if let Some(r) = args.get(5) {
                 o.gbdt.rounds = r.parse().unwrap();
             }
@@ -180,6 +186,11 @@ fn main() {
             if let Some(l) = args.get(5).filter(|l| *l != "-") {
                 let mut o = seg.options().clone();
                 o.mrf.smoothness = l.parse().unwrap();
+                seg.set_options(o);
+            }
+            if let Ok(f) = std::env::var("SEGMENT_FILL_HOLES") {
+                let mut o = seg.options().clone();
+                o.fill_holes = f == "1";
                 seg.set_options(o);
             }
             let samples = make(&gens, &gens_h, seed, n, 2);

@@ -1,42 +1,62 @@
 //! Intrinsic per-vertex descriptors of the working mesh: scale-invariant heat kernel and wave
 //! kernel signatures from the Laplace–Beltrami eigenpairs, and the shape thickness.
 //!
-//! These are small private implementations on top of `bodymark_spectral::eigen`, sized for the
-//! segmenter (a few scales, normalised for body size).
+//! These are small private implementations on top of `bodymark_spectral::LaplaceBeltrami`,
+//! sized for the segmenter (a few scales, normalised for body size).
 
 use crate::{Error, Result};
 use bodymark_mesh::bvh::{Bvh, Ray};
 use bodymark_mesh::{DVec3, Mesh};
-use bodymark_spectral::eigen::{eigs_smallest, EigenOptions, EigenPairs};
-use bodymark_spectral::laplacian::{robust_laplacian, RobustOptions};
+use bodymark_spectral::eigen::{EigenOptions, EigenPairs, Spectrum};
+use bodymark_spectral::LaplaceBeltrami;
 
-/// Eigenpairs of the robust (tufted intrinsic Delaunay) Laplacian of `mesh` **scaled to unit
-/// area** (and centred), with its lumped mass; `k` is clamped to `#V − 1`. Working at unit
-/// area keeps the eigensolver's tolerances independent of the input units; the descriptors
-/// below are scale-invariant, so they take these pairs with `area = 1`.
+/// The `k` smallest eigenpairs of the Laplace–Beltrami operator of `mesh` as it is (cotangent
+/// stiffness and barycentric lumped mass, `bodymark_spectral::LaplaceBeltrami::new`), in the
+/// mesh's own units; `k` is clamped to `#V − 1`.
+///
+/// With `strict` the solver runs with the `LaplaceBeltrami` default options (what other
+/// crates compute for themselves, so the pairs can be shared with them); should that fail its
+/// final residual check on a poorly shaped mesh, it is retried with the loose options below.
+/// Without `strict`, descriptors need eigenvectors to a few digits only: a looser final
+/// residual check (1e-3) avoids spurious failures. When the cotangent operator still fails
+/// (near-degenerate triangles), the robust Laplacian of the same mesh
+/// (`LaplaceBeltrami::robust`) is used instead.
 ///
 /// # Errors
-/// [`Error::Spectral`] when the Laplacian or the eigensolver fails.
-pub fn eigenpairs(mesh: &Mesh, k: usize) -> Result<(EigenPairs, Vec<f64>)> {
-    let area = mesh.area();
-    let mut unit = mesh.clone();
-    let c = mesh.surface_centroid();
-    for p in &mut unit.positions {
-        *p = (*p - c) / area.sqrt().max(f64::MIN_POSITIVE);
-    }
-    let rl = robust_laplacian(&unit, &RobustOptions::default())
-        .map_err(|e| Error::spectral("Laplacian of the working mesh", e))?;
+/// [`Error::Spectral`] when the eigensolver fails.
+pub fn eigenpairs(mesh: &Mesh, k: usize, strict: bool) -> Result<EigenPairs> {
     let k = k.min(mesh.vertex_count().saturating_sub(1)).max(1);
-    // Descriptors need eigenvectors to a few digits only: a looser final residual check than
-    // the solver's default (1e-6) avoids spurious failures on poorly shaped working meshes.
-    let opts = EigenOptions {
+    let loose = EigenOptions {
         tolerance: 1e-9,
         residual_tolerance: 1e-3,
         ..EigenOptions::default()
     };
-    let pairs = eigs_smallest(&rl.laplacian, &rl.mass, k, &opts)
-        .map_err(|e| Error::spectral("eigenpairs of the working mesh", e))?;
-    Ok((pairs, rl.mass))
+    let mut lb = LaplaceBeltrami::new(mesh);
+    if strict {
+        match lb.ensure_eigenpairs(k) {
+            Ok(()) => return Ok(lb.cached().expect("computed").clone()),
+            Err(e) => log::warn!(
+                "eigenpairs with the default tolerances failed ({e}); retrying with looser ones"
+            ),
+        }
+    }
+    let mut lb = lb.with_options(loose);
+    match lb.ensure_eigenpairs(k) {
+        Ok(()) => Ok(lb.cached().expect("computed").clone()),
+        Err(e) => {
+            // Near-degenerate triangles can make the cotangent operator too ill-conditioned;
+            // the intrinsic Delaunay (robust) Laplacian of the same mesh is not.
+            log::warn!(
+                "eigenpairs of the cotangent Laplacian failed ({e}); using the robust Laplacian"
+            );
+            let mut lb = LaplaceBeltrami::robust(mesh)
+                .map_err(|e| Error::spectral("Laplacian of the working mesh", e))?
+                .with_options(loose);
+            lb.ensure_eigenpairs(k)
+                .map_err(|e| Error::spectral("eigenpairs of the working mesh", e))?;
+            Ok(lb.cached().expect("computed").clone())
+        }
+    }
 }
 
 /// Heat kernel signature at diffusion times `t_j = τ_j · A` (`A` the surface area), each
@@ -50,7 +70,7 @@ pub fn eigenpairs(mesh: &Mesh, k: usize) -> Result<(EigenPairs, Vec<f64>)> {
 ///
 /// # Returns
 /// `#V × #τ` values, row-major.
-pub fn hks(pairs: &EigenPairs, area: f64, taus: &[f64]) -> Vec<f32> {
+pub fn hks(pairs: Spectrum<'_>, area: f64, taus: &[f64]) -> Vec<f32> {
     let n = pairs.vectors.nrows();
     let k = pairs.len();
     let mut out = vec![0.0f32; n * taus.len()];
@@ -86,7 +106,7 @@ pub fn hks(pairs: &EigenPairs, area: f64, taus: &[f64]) -> Vec<f32> {
 ///
 /// # Returns
 /// `#V × count` values, row-major.
-pub fn wks(pairs: &EigenPairs, area: f64, count: usize) -> Vec<f32> {
+pub fn wks(pairs: Spectrum<'_>, area: f64, count: usize) -> Vec<f32> {
     let n = pairs.vectors.nrows();
     let nz: Vec<usize> = (0..pairs.len())
         .filter(|&i| {
@@ -212,9 +232,10 @@ mod tests {
         let mut prev: Option<Vec<f32>> = None;
         for m in [&m1, &m2] {
             // 25 = complete multiplets l = 0 … 4, so the truncated kernel stays isotropic.
-            let (pairs, _) = eigenpairs(m, 25).unwrap();
-            let h = hks(&pairs, 1.0, &taus);
-            let w = wks(&pairs, 1.0, 4);
+            let pairs = eigenpairs(m, 25, false).unwrap();
+            let area = m.area();
+            let h = hks(pairs.spectrum(), area, &taus);
+            let w = wks(pairs.spectrum(), area, 4);
             for j in 0..3 {
                 let col: Vec<f32> = (0..m.vertex_count()).map(|v| h[v * 3 + j]).collect();
                 let (lo, hi) = col

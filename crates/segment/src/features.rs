@@ -18,10 +18,11 @@ use crate::graph::MeshGraph;
 use crate::Result;
 use bodymark_mesh::bvh::Bvh;
 use bodymark_mesh::Mesh;
+use bodymark_spectral::eigen::EigenPairs;
 use serde::{Deserialize, Serialize};
 
 /// Version of the feature layout; a model trained on another layout is refused.
-pub const FEATURE_VERSION: u32 = 1;
+pub const FEATURE_VERSION: u32 = 2;
 
 /// Feature settings (stored in the model: training and prediction must agree).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -98,11 +99,25 @@ pub struct Features {
     pub scale: f64,
 }
 
-/// Compute the features of a connected working mesh.
+/// Compute the features of a connected working mesh (its eigenpairs included).
 ///
 /// # Errors
 /// [`crate::Error::Spectral`] when the eigenpairs cannot be computed.
 pub fn compute(mesh: &Mesh, graph: &MeshGraph, options: &FeatureOptions) -> Result<Features> {
+    let pairs = eigenpairs(mesh, options.eigenpairs, false)?;
+    Ok(compute_with(mesh, graph, options, &pairs))
+}
+
+/// Compute the features of a connected working mesh from eigenpairs computed by the caller
+/// ([`crate::descriptors::eigenpairs`] of this mesh, in its own units); only the first
+/// [`FeatureOptions::eigenpairs`] of them are used, so a larger set shared with other stages
+/// gives the same features.
+pub fn compute_with(
+    mesh: &Mesh,
+    graph: &MeshGraph,
+    options: &FeatureOptions,
+    pairs: &EigenPairs,
+) -> Features {
     let n = mesh.vertex_count();
     let ext = find_extremities(mesh, graph, &ExtremityOptions::default());
     let scale = ext.scale();
@@ -163,11 +178,11 @@ pub fn compute(mesh: &Mesh, graph: &MeshGraph, options: &FeatureOptions) -> Resu
             row[13] = ((a + b - hand_foot) * inv) as f32;
         }
     }
-    // Spectral descriptors.
-    let (pairs, _mass) = eigenpairs(mesh, options.eigenpairs)?;
-    // The pairs are of the mesh scaled to unit area.
-    let h = hks(&pairs, 1.0, &options.hks_taus);
-    let w = wks(&pairs, 1.0, options.wks_count);
+    // Spectral descriptors (scale-free: times and amplitudes relative to the area).
+    let spectrum = pairs.spectrum().first(options.eigenpairs);
+    let area = mesh.area();
+    let h = hks(spectrum, area, &options.hks_taus);
+    let w = wks(spectrum, area, options.wks_count);
     let nh = options.hks_taus.len();
     let nw = options.wks_count;
     for v in 0..n {
@@ -175,12 +190,12 @@ pub fn compute(mesh: &Mesh, graph: &MeshGraph, options: &FeatureOptions) -> Resu
         row[g..g + nh].copy_from_slice(&h[v * nh..(v + 1) * nh]);
         row[g + nh..g + nh + nw].copy_from_slice(&w[v * nw..(v + 1) * nw]);
     }
-    Ok(Features {
+    Features {
         dims,
         values,
         extremities: ext,
         scale,
-    })
+    }
 }
 
 #[cfg(test)]

@@ -44,6 +44,7 @@ pub mod features;
 pub mod frame;
 pub mod gbdt;
 pub mod graph;
+pub mod holes;
 pub mod max_flow;
 pub mod mrf;
 mod segmenter;

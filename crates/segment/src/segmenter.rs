@@ -4,6 +4,7 @@
 
 use crate::anatomy::{self, LABELS};
 use crate::cleanup::cleanup;
+use crate::descriptors;
 use crate::features::{self, FeatureOptions, FEATURE_VERSION};
 use crate::gbdt::Gbdt;
 use crate::graph::MeshGraph;
@@ -14,6 +15,7 @@ use crate::working::{self, Working};
 use crate::{frame, skeleton, Error, Result};
 use bodymark_data::catalog::parts14_to_parts8;
 use bodymark_mesh::Mesh;
+use bodymark_spectral::eigen::EigenPairs;
 use serde::{Deserialize, Serialize};
 use std::io::{Read, Write};
 use std::path::Path;
@@ -40,6 +42,20 @@ pub struct SegmentOptions {
     pub mrf: MrfOptions,
     /// Apply the clean-ups (default `true`).
     pub cleanup: bool,
+    /// Cap the holes of the working mesh with synthetic vertices and faces before the features
+    /// ([`crate::holes`]; default `false`). The caps are labelled like the rest but never pass
+    /// labels to the input.
+    pub fill_holes: bool,
+    /// Laplace–Beltrami eigenpairs of the working mesh to hand back in
+    /// [`WorkingSegmentation::eigenpairs`] (default 0: none), so that a later stage on the
+    /// same mesh (e.g. `phds`) need not compute them again. When it is larger than the
+    /// features' [`FeatureOptions::eigenpairs`] (40), that many pairs are computed once —
+    /// cotangent Laplacian and lumped mass of the working mesh, in its own (input) units, with
+    /// the `bodymark_spectral::LaplaceBeltrami` default solver options — and the first 40 feed
+    /// the features, which are then the same as without it. A run-time request of the
+    /// caller, never stored in model files (`serde(skip)`: old files load unchanged).
+    #[serde(skip)]
+    pub keep_eigenpairs: usize,
 }
 
 impl Default for SegmentOptions {
@@ -48,6 +64,8 @@ impl Default for SegmentOptions {
             working_vertices: 2048,
             mrf: MrfOptions::default(),
             cleanup: true,
+            fill_holes: false,
+            keep_eigenpairs: 0,
         }
     }
 }
@@ -276,7 +294,8 @@ impl Segmenter {
     /// [`Error::Spectral`] when the eigensolver fails.
     pub fn segment(&self, mesh: &Mesh) -> Result<Segmentation> {
         let t = Instant::now();
-        let w = working::prepare(mesh, self.payload.options.working_vertices, true)?;
+        let o = &self.payload.options;
+        let w = working::prepare(mesh, o.working_vertices, true, o.fill_holes)?;
         self.run(mesh, w, t.elapsed().as_secs_f64())
     }
 
@@ -287,7 +306,8 @@ impl Segmenter {
     /// As [`Segmenter::segment`].
     pub fn segment_working(&self, mesh: &Mesh) -> Result<Segmentation> {
         let t = Instant::now();
-        let w = working::prepare(mesh, self.payload.options.working_vertices, false)?;
+        let o = &self.payload.options;
+        let w = working::prepare(mesh, o.working_vertices, false, o.fill_holes)?;
         self.run(mesh, w, t.elapsed().as_secs_f64())
     }
 
@@ -327,8 +347,13 @@ impl Segmenter {
         let mut warnings: Vec<Warning> = w.component_warning().into_iter().collect();
         let mesh = &w.mesh;
         let graph = MeshGraph::new(mesh);
-        let feats = features::compute(mesh, &graph, &self.payload.features)?;
+        let keep = self.payload.options.keep_eigenpairs;
+        let fo = &self.payload.features;
+        let pairs = descriptors::eigenpairs(mesh, keep.max(fo.eigenpairs), keep > 0)?;
+        lap("eigenpairs", &mut timings);
+        let feats = features::compute_with(mesh, &graph, fo, &pairs);
         lap("features", &mut timings);
+        let eigenpairs = (keep > 0).then(|| first_pairs(pairs, keep));
         let probs = self.probabilities(&feats);
         lap("classifier", &mut timings);
         let mut labels8 = mrf::smooth(mesh, &graph, &probs, &self.payload.options.mrf);
@@ -458,7 +483,21 @@ impl Segmenter {
                 parts14: al.parts14,
                 parts8: working_parts8,
                 probabilities: probs,
+                eigenpairs,
             },
         })
+    }
+}
+
+/// The first `k` of a set of eigenpairs (all when there are fewer).
+fn first_pairs(pairs: EigenPairs, k: usize) -> EigenPairs {
+    if pairs.len() <= k {
+        return pairs;
+    }
+    EigenPairs {
+        values: pairs.values[..k].to_vec(),
+        vectors: pairs.vectors.subcols(0, k).to_owned(),
+        residuals: pairs.residuals[..k].to_vec(),
+        stats: pairs.stats,
     }
 }

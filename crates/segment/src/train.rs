@@ -158,7 +158,12 @@ pub fn working_truth(mesh: &Mesh, parts8: &[i32], w: &working::Working) -> Vec<i
 }
 
 fn rows_of(sample: &LabelledMesh, opts: &TrainOptions, seed: u64) -> Result<Rows> {
-    let w = working::prepare(&sample.mesh, opts.segment.working_vertices, true)?;
+    let w = working::prepare(
+        &sample.mesh,
+        opts.segment.working_vertices,
+        true,
+        opts.segment.fill_holes,
+    )?;
     let truth = working_truth(&sample.mesh, &sample.parts8, &w);
     let graph = MeshGraph::new(&w.mesh);
     let f = features::compute(&w.mesh, &graph, &opts.features)?;

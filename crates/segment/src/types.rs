@@ -264,6 +264,12 @@ pub struct WorkingSegmentation {
     pub parts8: Vec<i32>,
     /// Classifier probabilities of the 8 labels per working vertex (before smoothing).
     pub probabilities: Vec<[f32; 8]>,
+    /// Laplace–Beltrami eigenpairs of [`WorkingSegmentation::mesh`] (cotangent Laplacian and
+    /// lumped mass in the mesh's units, `M`-orthonormal, ascending, as
+    /// `bodymark_spectral::LaplaceBeltrami::new(&mesh)` gives them): the first
+    /// [`crate::SegmentOptions::keep_eigenpairs`] pairs, `None` when that is 0. Put them into
+    /// a `LaplaceBeltrami` of the same mesh with `set_eigenpairs`.
+    pub eigenpairs: Option<bodymark_spectral::eigen::EigenPairs>,
 }
 
 /// Everything [`crate::Segmenter::segment`] found.

@@ -2,6 +2,7 @@
 //! per-vertex labels back to every input vertex.
 
 use crate::graph::MeshGraph;
+use crate::holes::{fill_holes, Filled};
 use crate::types::Warning;
 use crate::{Error, Result};
 use bodymark_mesh::bvh::Bvh;
@@ -18,6 +19,10 @@ pub struct Working {
     pub input_vertex: Vec<Option<u32>>,
     /// Number of input components and the area fraction outside the largest.
     pub components: (usize, f64),
+    /// The holes capped with synthetic vertices and faces ([`crate::holes::fill_holes`]):
+    /// vertices from `filled.first_vertex` and faces from `filled.first_face` on are not on
+    /// the input surface (their `input_vertex` is `None`).
+    pub filled: Filled,
 }
 
 impl Working {
@@ -32,12 +37,28 @@ impl Working {
 }
 
 /// Take the largest component (by area) of `input` and, when `resample` is set, simplify it to
-/// about `target` vertices (subdividing first when it has fewer than half as many).
+/// about `target` vertices (subdividing first when it has fewer than half as many); with
+/// `fill`, cap its holes ([`crate::holes::fill_holes`]).
 ///
 /// # Errors
 /// [`Error::BadMesh`] for a mesh without faces or area; mesh errors from validation,
 /// simplification or subdivision.
-pub fn prepare(input: &Mesh, target: usize, resample: bool) -> Result<Working> {
+pub fn prepare(input: &Mesh, target: usize, resample: bool, fill: bool) -> Result<Working> {
+    let mut w = prepare_open(input, target, resample)?;
+    let n = w.mesh.vertex_count();
+    w.filled = Filled {
+        holes: 0,
+        first_vertex: n,
+        first_face: w.mesh.faces.len(),
+    };
+    if fill {
+        w.filled = fill_holes(&mut w.mesh);
+        w.input_vertex.resize(w.mesh.vertex_count(), None);
+    }
+    Ok(w)
+}
+
+fn prepare_open(input: &Mesh, target: usize, resample: bool) -> Result<Working> {
     input.validate()?;
     if input.faces.is_empty() {
         return Err(Error::BadMesh("the mesh has no faces".into()));
@@ -76,6 +97,7 @@ pub fn prepare(input: &Mesh, target: usize, resample: bool) -> Result<Working> {
             input_vertex: body_to_input.iter().map(|&v| Some(v)).collect(),
             mesh: strip(body),
             components,
+            filled: Filled::default(),
         });
     }
     let nb = body.vertex_count();
@@ -93,6 +115,7 @@ pub fn prepare(input: &Mesh, target: usize, resample: bool) -> Result<Working> {
             mesh: strip(source),
             input_vertex: source_to_input,
             components,
+            filled: Filled::default(),
         });
     }
     let s = simplify(&source, target, &SimplifyOptions::default())?;
@@ -123,6 +146,7 @@ pub fn prepare(input: &Mesh, target: usize, resample: bool) -> Result<Working> {
         mesh: strip(mesh),
         input_vertex,
         components,
+        filled: Filled::default(),
     })
 }
 
@@ -151,13 +175,23 @@ pub fn transfer(input: &Mesh, working: &Working, labels: &[i32]) -> Vec<i32> {
             referenced[v as usize] = true;
         }
     }
-    let bvh = Bvh::new(&working.mesh);
+    // Only the real surface passes labels on (not the caps of filled holes).
+    let first_fill = working.filled.first_face;
+    let (real, real_to_working) = if first_fill < working.mesh.faces.len() && first_fill > 0 {
+        let (m, map) = working.mesh.submesh(|f| f < first_fill);
+        (std::borrow::Cow::Owned(m), Some(map))
+    } else {
+        (std::borrow::Cow::Borrowed(&working.mesh), None)
+    };
+    let bvh = Bvh::new(&real);
     let projected: Vec<(usize, i32)> = (0..n)
         .into_par_iter()
         .filter(|&v| !exact[v] && referenced[v])
         .map(|v| {
             let hit = bvh.closest_point(input.positions[v]);
-            (v, labels[working.mesh.nearest_corner(&hit.point) as usize])
+            let c = real.nearest_corner(&hit.point) as usize;
+            let w = real_to_working.as_ref().map_or(c, |m| m[c] as usize);
+            (v, labels[w])
         })
         .collect();
     for (v, l) in projected {
@@ -313,7 +347,7 @@ mod tests {
         );
         m.faces
             .extend(small.faces.iter().map(|f| f.map(|v| v + off)));
-        let w = prepare(&m, 1000, true).unwrap();
+        let w = prepare(&m, 1000, true, true).unwrap();
         assert!((w.mesh.vertex_count() as f64 - 1000.0).abs() < 60.0);
         assert_eq!(w.components.0, 2);
         assert!(w.component_warning().is_some());
@@ -341,10 +375,10 @@ mod tests {
     #[test]
     fn coarse_meshes_are_subdivided() {
         let m = shapes::icosphere(1.0, 2); // 162 vertices
-        let w = prepare(&m, 1000, true).unwrap();
+        let w = prepare(&m, 1000, true, true).unwrap();
         assert!(w.mesh.vertex_count() >= 500, "{}", w.mesh.vertex_count());
         assert!(w.input_vertex.iter().any(|v| v.is_none()));
-        let e = prepare(&Mesh::default(), 1000, true).unwrap_err();
+        let e = prepare(&Mesh::default(), 1000, true, true).unwrap_err();
         assert!(e.to_string().contains("no faces"));
     }
 }

@@ -152,3 +152,42 @@ fn a_turned_foot_is_reported() {
         intact.confidence
     );
 }
+
+#[test]
+fn kept_eigenpairs_are_the_working_meshs_and_change_nothing() {
+    let Some(s) = body() else { return };
+    let mut seg = Segmenter::default_model().expect("embedded model");
+    let plain = seg.segment(&s.mesh).expect("segments");
+    assert!(plain.working.eigenpairs.is_none());
+    let mut o = seg.options().clone();
+    o.keep_eigenpairs = 60;
+    seg.set_options(o);
+    let r = seg.segment(&s.mesh).expect("segments");
+    let pairs = r.working.eigenpairs.as_ref().expect("asked for");
+    let wm = &r.working.mesh;
+    assert_eq!(pairs.len(), 60);
+    assert_eq!(pairs.vectors.nrows(), wm.vertex_count());
+    assert_eq!(r.working.parts14.len(), wm.vertex_count());
+    // The same pairs as the Laplace–Beltrami operator of the working mesh gives by itself.
+    let mut lb = bodymark_spectral::LaplaceBeltrami::new(wm);
+    let own = lb.eigenpairs(60).expect("eigenpairs");
+    for (a, b) in pairs.values.iter().zip(own.values) {
+        assert!((a - b).abs() <= 1e-6 * b.max(1e-3), "{a} vs {b}");
+    }
+    // Features from the first 40 of 60 pairs: the same segmentation.
+    let same = r
+        .parts14
+        .iter()
+        .zip(&plain.parts14)
+        .filter(|(a, b)| a == b)
+        .count();
+    assert!(
+        same as f64 >= 0.995 * r.parts14.len() as f64,
+        "{same} of {} labels agree",
+        r.parts14.len()
+    );
+    assert_eq!(
+        r.timings.iter().filter(|t| t.stage == "eigenpairs").count(),
+        1
+    );
+}
