@@ -8,17 +8,30 @@
 //! random-order dart throwing, regions are grown by multi-source Dijkstra over the fine
 //! edges, one Lloyd step moves each seed to its region's vertex nearest the region centroid,
 //! and every fine triangle whose corners lie in three different regions gives one output
-//! triangle. Deviations: output vertices are fine vertices (they lie exactly on the input
-//! surface, not at the centroids); non-manifold edges are removed and small holes closed by
-//! fans, so the output is closed or nearly closed.
+//! triangle. Output vertices are fine vertices (they lie exactly on the input surface, not at
+//! the centroids).
+//!
+//! **Closed 2-manifold output.** The dual of a vertex labelling is a closed triangulated
+//! sphere when every region, taken as the union of its vertices' barycentric cells, is a
+//! topological disk (Edelsbrunner & Shah 1997, "Triangulating topological spaces", the
+//! closed-ball property; the cell complex is trivalent by construction). The final growth
+//! therefore only lets a region take a vertex whose ring holds exactly one contiguous run of
+//! that region (a *simple point* of digital topology: attaching a disk along one boundary
+//! arc keeps a disk); vertices no region may take become new seeds. The dual is then built
+//! as a half-edge mesh, the twin of each dual half-edge found by walking the fine triangles
+//! along the shared region border, and made simplicial: a second edge between the same two
+//! regions (two regions sharing two border arcs, or both sides of a region with only two
+//! neighbours) is split at a fine vertex in the middle of its arc.
 
 use glam::DVec3;
 use rand::seq::SliceRandom;
 use rand::Rng;
-use std::collections::{BinaryHeap, HashMap, HashSet};
+use std::collections::HashMap;
 
 /// Fine vertices wanted per seed before subdividing stops (at most two levels).
 pub const FINE_PER_SEED: usize = 12;
+
+const NONE: u32 = u32::MAX;
 
 /// A subdivided copy of a fixed topology, reused for every sample.
 #[derive(Debug, Clone)]
@@ -29,16 +42,42 @@ pub struct FineTopology {
     pub parents: Vec<[u32; 2]>,
     /// Fine triangles.
     pub faces: Vec<[u32; 3]>,
-    /// Fine vertex adjacency (CSR).
+    /// Fine vertex adjacency (CSR); each list is in cyclic ring order where `ring_ok`.
     adj_start: Vec<u32>,
     adj: Vec<u32>,
+    /// Whether a vertex's faces form one closed fan (its neighbours are a cycle).
+    ring_ok: Vec<bool>,
+    /// Across edge `k` of face `f` (corners `k → k+1`): `3 g + j` for the face `g` whose
+    /// edge `j` runs the other way, or `NONE` on a boundary or non-manifold edge.
+    face_adj: Vec<u32>,
     /// The coarse vertex each fine vertex descends from (its first parent, recursively).
     pub root: Vec<u32>,
+    /// Coarse vertex adjacency (CSR), for the Lloyd step on dense inputs.
+    coarse_start: Vec<u32>,
+    coarse_adj: Vec<u32>,
 }
 
 impl FineTopology {
     /// Subdivide `faces` (over `coarse` vertices) `levels` times.
     pub fn new(coarse: usize, faces: &[[u32; 3]], levels: usize) -> FineTopology {
+        let (coarse_start, coarse_adj) = {
+            let mut nb: Vec<Vec<u32>> = vec![Vec::new(); coarse];
+            for f in faces {
+                for k in 0..3 {
+                    nb[f[k] as usize].push(f[(k + 1) % 3]);
+                    nb[f[(k + 1) % 3] as usize].push(f[k]);
+                }
+            }
+            let mut start = vec![0u32];
+            let mut adj = Vec::new();
+            for l in &mut nb {
+                l.sort_unstable();
+                l.dedup();
+                adj.extend_from_slice(l);
+                start.push(adj.len() as u32);
+            }
+            (start, adj)
+        };
         let mut parents: Vec<[u32; 2]> = Vec::new();
         let mut faces = faces.to_vec();
         let mut n = coarse as u32;
@@ -64,23 +103,55 @@ impl FineTopology {
             faces = out;
         }
         let nv = n as usize;
-        let mut nb: Vec<Vec<u32>> = vec![Vec::new(); nv];
+        // per vertex, the (next, previous) corners of its faces: (v, u, w) gives u → w
+        let mut fans: Vec<Vec<(u32, u32)>> = vec![Vec::new(); nv];
         for f in &faces {
             for k in 0..3 {
-                let (a, b) = (f[k], f[(k + 1) % 3]);
-                nb[a as usize].push(b);
-                nb[b as usize].push(a);
+                fans[f[k] as usize].push((f[(k + 1) % 3], f[(k + 2) % 3]));
             }
         }
         let mut adj_start = Vec::with_capacity(nv + 1);
         let mut adj = Vec::new();
-        for l in &mut nb {
-            l.sort_unstable();
-            l.dedup();
+        let mut ring_ok = Vec::with_capacity(nv);
+        for fan in &mut fans {
             adj_start.push(adj.len() as u32);
-            adj.extend_from_slice(l);
+            fan.sort_unstable();
+            if let Some(ring) = cyclic_ring(fan) {
+                adj.extend_from_slice(&ring);
+                ring_ok.push(true);
+            } else {
+                let mut l: Vec<u32> = fan.iter().flat_map(|&(u, w)| [u, w]).collect();
+                l.sort_unstable();
+                l.dedup();
+                adj.extend_from_slice(&l);
+                ring_ok.push(false);
+            }
         }
         adj_start.push(adj.len() as u32);
+        // face adjacency across directed edges
+        let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(faces.len() * 3);
+        let mut repeated = Vec::new();
+        for (fi, f) in faces.iter().enumerate() {
+            for k in 0..3 {
+                let e = (f[k], f[(k + 1) % 3]);
+                if directed.insert(e, (3 * fi + k) as u32).is_some() {
+                    repeated.push(e);
+                }
+            }
+        }
+        for e in repeated {
+            directed.insert(e, NONE);
+        }
+        let mut face_adj = vec![NONE; faces.len() * 3];
+        for (fi, f) in faces.iter().enumerate() {
+            for k in 0..3 {
+                if let Some(&h) = directed.get(&(f[(k + 1) % 3], f[k])) {
+                    if directed.get(&(f[k], f[(k + 1) % 3])) == Some(&((3 * fi + k) as u32)) {
+                        face_adj[3 * fi + k] = h;
+                    }
+                }
+            }
+        }
         let mut root: Vec<u32> = (0..coarse as u32).collect();
         for p in &parents {
             root.push(root[p[0] as usize]);
@@ -91,7 +162,11 @@ impl FineTopology {
             faces,
             adj_start,
             adj,
+            ring_ok,
+            face_adj,
             root,
+            coarse_start,
+            coarse_adj,
         }
     }
 
@@ -111,9 +186,26 @@ impl FineTopology {
         p
     }
 
-    fn neighbours(&self, v: usize) -> &[u32] {
-        &self.adj[self.adj_start[v] as usize..self.adj_start[v + 1] as usize]
+    fn range(&self, v: usize) -> std::ops::Range<usize> {
+        self.adj_start[v] as usize..self.adj_start[v + 1] as usize
     }
+}
+
+/// The neighbours of a vertex in cyclic order from its sorted `(next, previous)` corner
+/// pairs, when they form exactly one closed fan.
+fn cyclic_ring(fan: &[(u32, u32)]) -> Option<Vec<u32>> {
+    let m = fan.len();
+    if m < 3 || fan.windows(2).any(|w| w[0].0 == w[1].0) {
+        return None;
+    }
+    let next = |u: u32| fan.binary_search_by_key(&u, |p| p.0).ok().map(|i| fan[i].1);
+    let mut ring = Vec::with_capacity(m);
+    let mut u = fan[0].0;
+    for _ in 0..m {
+        ring.push(u);
+        u = next(u)?;
+    }
+    (u == fan[0].0).then_some(ring)
 }
 
 /// Largest fine mesh [`levels_for`] builds (vertices); above it subdivision stops.
@@ -131,50 +223,204 @@ pub fn levels_for(coarse: usize, k: usize) -> usize {
     l
 }
 
-/// The length of every fine edge, in the order of the CSR adjacency (`w[e]` for `adj[e]`).
-fn edge_lengths(top: &FineTopology, p: &[DVec3]) -> Vec<f64> {
-    let mut w = Vec::with_capacity(top.adj.len());
-    for v in 0..p.len() {
+/// The length of every edge of a CSR adjacency (`w[e]` for `adj[e]`), over the vertices
+/// `0..start.len() - 1` of `p`.
+fn edge_lengths(start: &[u32], adj: &[u32], p: &[DVec3]) -> Vec<f64> {
+    let mut w = Vec::with_capacity(adj.len());
+    for (v, r) in start.windows(2).enumerate() {
+        let pv = p[v];
         w.extend(
-            top.neighbours(v)
+            adj[r[0] as usize..r[1] as usize]
                 .iter()
-                .map(|&u| (p[u as usize] - p[v]).length()),
+                .map(|&u| (p[u as usize] - pv).length()),
         );
     }
     w
 }
 
-/// Multi-source Dijkstra over the fine edges (lengths `w` from [`edge_lengths`]): the seed
-/// index owning each fine vertex. Ties pop the smaller vertex first (deterministic).
-fn regions(top: &FineTopology, w: &[f64], seeds: &[u32]) -> Vec<u32> {
-    use std::cmp::Reverse;
-    let n = top.vertex_count();
+/// A monotone priority queue on `u64` keys (radix heap, Ahuja, Mehlhorn, Orlin & Tarjan
+/// 1990, "Faster algorithms for the shortest path problem", J. ACM 37(2)): keys pushed must
+/// not be below the last key popped. Equal keys pop last-in first-out (deterministic).
+struct RadixHeap {
+    last: u64,
+    buckets: Vec<Vec<(u64, u32)>>,
+}
+
+impl RadixHeap {
+    fn new() -> RadixHeap {
+        RadixHeap {
+            last: 0,
+            buckets: (0..65).map(|_| Vec::new()).collect(),
+        }
+    }
+
+    fn bucket(x: u64) -> usize {
+        (64 - x.leading_zeros()) as usize
+    }
+
+    fn push(&mut self, key: u64, v: u32) {
+        debug_assert!(key >= self.last);
+        self.buckets[Self::bucket(key ^ self.last)].push((key, v));
+    }
+
+    fn pop(&mut self) -> Option<(u64, u32)> {
+        if self.buckets[0].is_empty() {
+            let i = (1..65).find(|&i| !self.buckets[i].is_empty())?;
+            let mut items = std::mem::take(&mut self.buckets[i]);
+            self.last = items.iter().map(|x| x.0).min().expect("non-empty bucket");
+            for &(k, v) in &items {
+                self.buckets[Self::bucket(k ^ self.last)].push((k, v));
+            }
+            items.clear();
+            self.buckets[i] = items;
+        }
+        self.buckets[0].pop()
+    }
+}
+
+/// Multi-source Dijkstra over the edges of a CSR adjacency (lengths `w` from
+/// [`edge_lengths`]): the seed index owning each vertex.
+fn regions(start: &[u32], adj: &[u32], w: &[f64], seeds: &[u32]) -> Vec<u32> {
+    let n = start.len() - 1;
     let mut dist = vec![f64::INFINITY; n];
-    let mut owner = vec![u32::MAX; n];
-    // Distances are finite and non-negative, so their bit patterns order like the values:
-    // the heap compares plain integers.
-    let mut heap: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::with_capacity(n);
+    let mut owner = vec![NONE; n];
+    let mut done = vec![false; n];
+    let mut heap = RadixHeap::new();
     for (i, &s) in seeds.iter().enumerate() {
         dist[s as usize] = 0.0;
         owner[s as usize] = i as u32;
-        heap.push(Reverse((0f64.to_bits(), s)));
+        heap.push(0, s);
     }
-    while let Some(Reverse((bits, v))) = heap.pop() {
+    while let Some((bits, v)) = heap.pop() {
         let v = v as usize;
         let d = f64::from_bits(bits);
-        if d > dist[v] {
+        if done[v] || d > dist[v] {
             continue;
         }
-        let (a, b) = (top.adj_start[v] as usize, top.adj_start[v + 1] as usize);
-        for (&u, &len) in top.adj[a..b].iter().zip(&w[a..b]) {
+        done[v] = true;
+        let r = start[v] as usize..start[v + 1] as usize;
+        for (&u, &len) in adj[r.clone()].iter().zip(&w[r]) {
             let u = u as usize;
             let nd = d + len;
             if nd < dist[u] {
                 dist[u] = nd;
                 owner[u] = owner[v];
-                heap.push(Reverse((nd.to_bits(), u as u32)));
+                heap.push(nd.to_bits(), u as u32);
             }
         }
+    }
+    owner
+}
+
+/// Whether `ring` (cyclic) holds exactly one contiguous run of label `l`.
+fn one_run(ring: &[u32], owner: &[u32], l: u32) -> bool {
+    let m = ring.len();
+    let mut runs = 0;
+    let mut prev = owner[ring[m - 1] as usize] == l;
+    for &u in ring {
+        let cur = owner[u as usize] == l;
+        if prev && !cur {
+            runs += 1;
+        }
+        prev = cur;
+    }
+    runs == 1
+}
+
+/// Multi-source Dijkstra growth that keeps every region a topological disk (see the module
+/// docs): a vertex joins the region of its nearest assigned neighbour among those for which
+/// it is a simple point; a vertex that no region may take waits until its ring changes, and
+/// vertices still unassigned at the end become new seeds (appended to `seeds`, in vertex
+/// order). Returns the owner of every fine vertex.
+fn disk_regions(top: &FineTopology, w: &[f64], seeds: &mut Vec<u32>) -> Vec<u32> {
+    let n = top.vertex_count();
+    let mut dist = vec![f64::INFINITY; n];
+    let mut owner = vec![NONE; n];
+    let mut blocked = vec![false; n];
+    let mut heap = RadixHeap::new();
+    let relax =
+        |v: usize, owner: &[u32], dist: &mut [f64], blocked: &[bool], heap: &mut RadixHeap| {
+            let r = top.range(v);
+            let dv = dist[v];
+            for (&u, &len) in top.adj[r.clone()].iter().zip(&w[r]) {
+                let u = u as usize;
+                if owner[u] != NONE {
+                    continue;
+                }
+                let nd = dv + len;
+                if nd < dist[u] {
+                    dist[u] = nd;
+                    heap.push(nd.to_bits(), u as u32);
+                } else if blocked[u] {
+                    heap.push(nd.to_bits(), u as u32);
+                }
+            }
+        };
+    for (i, &s) in seeds.iter().enumerate() {
+        dist[s as usize] = 0.0;
+        owner[s as usize] = i as u32;
+    }
+    for &s in seeds.iter() {
+        relax(s as usize, &owner, &mut dist, &blocked, &mut heap);
+    }
+    let mut cursor = 0usize;
+    loop {
+        while let Some((bits, v)) = heap.pop() {
+            let v = v as usize;
+            let d = f64::from_bits(bits);
+            if owner[v] != NONE || (!blocked[v] && d > dist[v]) {
+                continue;
+            }
+            let r = top.range(v);
+            let ring = &top.adj[r.clone()];
+            let lens = &w[r];
+            // the nearest assigned neighbour's region, then (rarely) the nearest other
+            // region for which v is simple
+            let mut choice: Option<(f64, u32)> = None;
+            for (&u, &len) in ring.iter().zip(lens) {
+                let l = owner[u as usize];
+                if l != NONE {
+                    let offer = dist[u as usize] + len;
+                    if choice.is_none_or(|(o, _)| offer < o) {
+                        choice = Some((offer, l));
+                    }
+                }
+            }
+            if let Some((_, l)) = choice {
+                if top.ring_ok[v] && !one_run(ring, &owner, l) {
+                    choice = None;
+                    for (&u, &len) in ring.iter().zip(lens) {
+                        let l = owner[u as usize];
+                        if l == NONE {
+                            continue;
+                        }
+                        let offer = dist[u as usize] + len;
+                        if choice.is_none_or(|(o, _)| offer < o) && one_run(ring, &owner, l) {
+                            choice = Some((offer, l));
+                        }
+                    }
+                }
+            }
+            match choice {
+                Some((offer, l)) => {
+                    owner[v] = l;
+                    dist[v] = offer.max(d);
+                    blocked[v] = false;
+                    relax(v, &owner, &mut dist, &blocked, &mut heap);
+                }
+                None => blocked[v] = true,
+            }
+        }
+        while cursor < n && owner[cursor] != NONE {
+            cursor += 1;
+        }
+        if cursor == n {
+            break;
+        }
+        owner[cursor] = seeds.len() as u32;
+        seeds.push(cursor as u32);
+        dist[cursor] = f64::from_bits(heap.last);
+        relax(cursor, &owner, &mut dist, &blocked, &mut heap);
     }
     owner
 }
@@ -191,31 +437,32 @@ pub struct Resampled {
     /// The output vertex whose region holds each coarse vertex (`u32::MAX` if its region
     /// was dropped).
     pub region_of_coarse: Vec<u32>,
+    /// What making the dual simplicial took.
+    pub repairs: Repairs,
 }
 
-/// Resample a surface to about `k` vertices with a new random triangulation (see the module
-/// docs). `top` must be `FineTopology::new(coarse.len(), faces, levels_for(..))`.
-pub fn resample<R: Rng>(top: &FineTopology, coarse: &[DVec3], k: usize, rng: &mut R) -> Resampled {
-    let p = top.positions(coarse);
-    let n = p.len();
-    let k = k.clamp(4, n);
-    // area → dart-throwing radius (hexagonal spacing d = sqrt(2A / (√3 K)))
-    let area: f64 = top
-        .faces
-        .iter()
-        .map(|f| {
-            0.5 * (p[f[1] as usize] - p[f[0] as usize])
-                .cross(p[f[2] as usize] - p[f[0] as usize])
-                .length()
-        })
-        .sum();
-    let r = 0.8 * (2.0 * area / (3f64.sqrt() * k as f64)).sqrt();
-    let mut order: Vec<u32> = (0..n as u32).collect();
-    order.shuffle(rng);
-    // dart throwing on a dense grid of cells of size r (linked lists of seeds per cell)
-    let (lo, hi) = p.iter().fold(
+/// Counts of the topological repairs of one [`resample`] call (see the module docs).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Repairs {
+    /// Seeds added for vertices that no region could take as a simple point.
+    pub new_seeds: usize,
+    /// Edges split (second border arcs between the same two regions).
+    pub split: usize,
+}
+
+/// Dart-throwing radius as a fraction of the hexagonal spacing `sqrt(2 A / (√3 K))`: small
+/// enough that random-order dart throwing usually places all `K` seeds.
+const DART_RADIUS: f64 = 0.65;
+
+/// Coarse vertices per seed above which the Lloyd step grows its regions on the coarse mesh.
+const LLOYD_PER_SEED: usize = 6;
+
+/// Up to `k` of the vertices `order` (in that order) at least `r` apart (dart throwing on a
+/// grid of cells of size `r`), topped up with the first rejected ones when fewer fit.
+fn dart_throwing(p: &[DVec3], order: &[u32], k: usize, r: f64) -> Vec<u32> {
+    let (lo, hi) = order.iter().fold(
         (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |(a, b), q| (a.min(*q), b.max(*q)),
+        |(a, b), &v| (a.min(p[v as usize]), b.max(p[v as usize])),
     );
     let dims = ((hi - lo) / r).floor().as_ivec3() + glam::IVec3::ONE;
     let cell = |q: DVec3| {
@@ -225,27 +472,28 @@ pub fn resample<R: Rng>(top: &FineTopology, coarse: &[DVec3], k: usize, rng: &mu
             .clamp(glam::IVec3::ZERO, dims - glam::IVec3::ONE)
     };
     let flat = |c: glam::IVec3| (c.x + dims.x * (c.y + dims.y * c.z)) as usize;
-    let mut head = vec![u32::MAX; (dims.x * dims.y * dims.z) as usize];
+    // linked lists of the seeds in each cell
+    let mut head = vec![NONE; (dims.x * dims.y * dims.z) as usize];
     let mut link: Vec<u32> = Vec::with_capacity(k);
     let mut seeds: Vec<u32> = Vec::with_capacity(k);
     let mut rest: Vec<u32> = Vec::new();
     let r2 = r * r;
-    for (oi, &v) in order.iter().enumerate() {
+    for &v in order {
         if seeds.len() == k {
             break;
         }
         let q = p[v as usize];
         let c = cell(q);
+        let (a, b) = (
+            (c - glam::IVec3::ONE).max(glam::IVec3::ZERO),
+            (c + glam::IVec3::ONE).min(dims - glam::IVec3::ONE),
+        );
         let mut ok = true;
-        'outer: for dz in -1..=1 {
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    let cc = c + glam::IVec3::new(dx, dy, dz);
-                    if cc.cmplt(glam::IVec3::ZERO).any() || cc.cmpge(dims).any() {
-                        continue;
-                    }
-                    let mut s = head[flat(cc)];
-                    while s != u32::MAX {
+        'outer: for z in a.z..=b.z {
+            for y in a.y..=b.y {
+                for x in a.x..=b.x {
+                    let mut s = head[flat(glam::IVec3::new(x, y, z))];
+                    while s != NONE {
                         if (p[seeds[s as usize] as usize] - q).length_squared() < r2 {
                             ok = false;
                             break 'outer;
@@ -263,83 +511,301 @@ pub fn resample<R: Rng>(top: &FineTopology, coarse: &[DVec3], k: usize, rng: &mu
         } else if rest.len() < k {
             rest.push(v);
         }
-        let _ = oi;
     }
-    // top up to exactly k with random remaining vertices
-    let mut i = 0;
-    while seeds.len() < k && i < rest.len() {
-        seeds.push(rest[i]);
-        i += 1;
-    }
-    // one Lloyd step (when regions are large enough for it to matter): move each seed to its
-    // region's vertex nearest the region centroid
-    let w = edge_lengths(top, &p);
-    let owner = regions(top, &w, &seeds);
-    if n < 8 * seeds.len() {
-        return dual(top, &p, &seeds, &owner);
-    }
-    let mut sum = vec![DVec3::ZERO; seeds.len()];
-    let mut cnt = vec![0usize; seeds.len()];
-    for v in 0..n {
-        let o = owner[v] as usize;
-        sum[o] += p[v];
-        cnt[o] += 1;
-    }
-    let mut best = vec![(f64::INFINITY, u32::MAX); seeds.len()];
-    for v in 0..n {
-        let o = owner[v] as usize;
-        let c = sum[o] / cnt[o] as f64;
-        let d = (p[v] - c).length_squared();
-        if d < best[o].0 {
-            best[o] = (d, v as u32);
-        }
-    }
-    let seeds: Vec<u32> = best.iter().map(|b| b.1).collect();
-    let owner = regions(top, &w, &seeds);
-    dual(top, &p, &seeds, &owner)
+    let missing = k.saturating_sub(seeds.len());
+    seeds.extend(rest.into_iter().take(missing));
+    seeds
 }
 
-/// The dual triangulation of the regions `owner` of `seeds`.
-fn dual(top: &FineTopology, p: &[DVec3], seeds: &[u32], owner: &[u32]) -> Resampled {
-    // dual triangles
-    let mut seen: HashSet<[u32; 3]> = HashSet::new();
-    let mut faces: Vec<[u32; 3]> = Vec::new();
-    for f in &top.faces {
-        let t = [
-            owner[f[0] as usize],
-            owner[f[1] as usize],
-            owner[f[2] as usize],
-        ];
-        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
-            continue;
+/// Resample a surface to about `k` vertices with a new random triangulation (see the module
+/// docs). `top` must be `FineTopology::new(coarse.len(), faces, levels_for(..))`. On a
+/// closed, connected, orientable input (every vertex fan closed) the output is a closed,
+/// consistently oriented 2-manifold of the same genus without duplicate faces; a few
+/// vertices more than `k` may come from new seeds and split edges.
+pub fn resample<R: Rng>(top: &FineTopology, coarse: &[DVec3], k: usize, rng: &mut R) -> Resampled {
+    let p = top.positions(coarse);
+    let n = p.len();
+    let k = k.clamp(4, n);
+    // area → dart-throwing radius (hexagonal spacing d = sqrt(2A / (√3 K)))
+    let area: f64 = top
+        .faces
+        .iter()
+        .map(|f| {
+            0.5 * (p[f[1] as usize] - p[f[0] as usize])
+                .cross(p[f[2] as usize] - p[f[0] as usize])
+                .length()
+        })
+        .sum();
+    let spacing = (2.0 * area / (3f64.sqrt() * k as f64)).sqrt();
+    // Candidates: the coarse vertices when there are enough of them (the Lloyd step moves
+    // the seeds onto fine vertices anyway), else all fine vertices.
+    let candidates = if top.coarse >= 2 * k { top.coarse } else { n };
+    let mut order: Vec<u32> = (0..candidates as u32).collect();
+    order.shuffle(rng);
+    let mut seeds = dart_throwing(&p, &order, k, DART_RADIUS * spacing);
+    let w = edge_lengths(&top.adj_start, &top.adj, &p);
+    // One Lloyd step (when regions are large enough for it to matter): move each seed to
+    // the fine vertex nearest its region's centroid. Regions are grown on the coarse mesh
+    // when it has enough vertices per seed (a fine vertex then counts in the region of its
+    // root), else on the fine mesh.
+    let lloyd_on_coarse =
+        top.coarse >= LLOYD_PER_SEED * k && seeds.iter().all(|&s| (s as usize) < top.coarse);
+    if lloyd_on_coarse || n >= 8 * seeds.len() {
+        let (owner, of): (Vec<u32>, Box<dyn Fn(usize) -> usize>) = if lloyd_on_coarse {
+            let cw = edge_lengths(&top.coarse_start, &top.coarse_adj, &p);
+            let owner = regions(&top.coarse_start, &top.coarse_adj, &cw, &seeds);
+            (owner, Box::new(|v: usize| top.root[v] as usize))
+        } else {
+            (
+                regions(&top.adj_start, &top.adj, &w, &seeds),
+                Box::new(|v: usize| v),
+            )
+        };
+        let m = owner.len();
+        let mut sum = vec![DVec3::ZERO; seeds.len()];
+        let mut cnt = vec![0usize; seeds.len()];
+        for (q, &o) in p[..m].iter().zip(&owner) {
+            sum[o as usize] += *q;
+            cnt[o as usize] += 1;
         }
-        let mut key = t;
-        key.sort_unstable();
-        if seen.insert(key) {
-            faces.push(t);
+        for (s, c) in sum.iter_mut().zip(&cnt) {
+            *s /= *c as f64;
+        }
+        let mut best = vec![(f64::INFINITY, u32::MAX); seeds.len()];
+        for (v, q) in p.iter().enumerate() {
+            let o = owner[of(v)] as usize;
+            let d = (*q - sum[o]).length_squared();
+            if d < best[o].0 {
+                best[o] = (d, v as u32);
+            }
+        }
+        seeds = best.iter().map(|b| b.1).collect();
+    }
+    let wanted = seeds.len();
+    let owner = disk_regions(top, &w, &mut seeds);
+    let mut r = dual(top, &p, &seeds, &owner);
+    r.repairs.new_seeds = seeds.len() - wanted;
+    r
+}
+
+/// Walk along the border arc between two regions from the fine half-edge `start` (running
+/// from a vertex of region `a` to one of region `b`) through the fine triangles with only
+/// these two labels; `visit` sees every fine half-edge crossed. Returns the fine half-edge
+/// where the arc ends, in a triangle with three labels (running from `b` to `a`), or `None`
+/// on a boundary.
+fn walk_arc(
+    top: &FineTopology,
+    owner: &[u32],
+    dface: &[u32],
+    start: u32,
+    mut visit: impl FnMut(u32),
+) -> Option<u32> {
+    let mut h = start;
+    for _ in 0..top.faces.len() {
+        let g = top.face_adj[h as usize];
+        if g == NONE {
+            return None;
+        }
+        let (gf, j) = ((g / 3) as usize, (g % 3) as usize);
+        if dface[gf] != NONE {
+            return Some(g);
+        }
+        visit(g);
+        let f = top.faces[gf];
+        let third = owner[f[(j + 2) % 3] as usize];
+        let b = owner[f[j] as usize];
+        h = (3 * gf + if third == b { (j + 1) % 3 } else { (j + 2) % 3 }) as u32;
+    }
+    None
+}
+
+/// The dual half-edge mesh under repair: half-edge `3 f + k` runs from corner `k` to corner
+/// `k + 1` of face `f`.
+struct HalfEdges {
+    faces: Vec<[u32; 3]>,
+    twin: Vec<u32>,
+    /// The fine half-edge where a half-edge's border arc starts (`NONE` for new edges).
+    arc: Vec<u32>,
+}
+
+impl HalfEdges {
+    /// Alive half-edges `h < twin(h)` that repeat an earlier edge between the same two
+    /// vertices.
+    fn repeated_edges(&self) -> Vec<u32> {
+        let mut keys: Vec<(u64, u32)> = Vec::with_capacity(self.twin.len() / 2);
+        for (f, t) in self.faces.iter().enumerate() {
+            for k in 0..3 {
+                let h = (3 * f + k) as u32;
+                let tw = self.twin[h as usize];
+                if tw != NONE && h < tw {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    keys.push(((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), h));
+                }
+            }
+        }
+        keys.sort_unstable();
+        keys.windows(2)
+            .filter(|w| w[0].0 == w[1].0)
+            .map(|w| w[1].1)
+            .collect()
+    }
+
+    /// Split the edge of half-edge `h` (faces `a b c` and `b a d`) at a new vertex `m`:
+    /// faces `a m c`, `m b c`, `b m d`, `m a d`.
+    fn split(&mut self, h: u32, m: u32) {
+        let (f, i) = ((h / 3) as usize, (h % 3) as usize);
+        let t = self.twin[h as usize];
+        let (g, j) = ((t / 3) as usize, (t % 3) as usize);
+        let [a, b, c] = [0, 1, 2].map(|s| self.faces[f][(i + s) % 3]);
+        let d = self.faces[g][(j + 2) % 3];
+        let old = |face: usize, k: usize| (3 * face + k % 3) as u32;
+        let (hb, hc, ta, td) = (old(f, i + 1), old(f, i + 2), old(g, j + 1), old(g, j + 2));
+        let outer = [hb, hc, ta, td].map(|x| (self.twin[x as usize], self.arc[x as usize]));
+        let p = self.faces.len();
+        let q = p + 1;
+        let he = |face: usize, k: usize| (3 * face + k) as u32;
+        // the persistent outer edges: b→c, c→a, a→d, d→b
+        let new_of = [he(p, 1), he(f, 2), he(q, 1), he(g, 2)];
+        self.faces[f] = [a, m, c];
+        self.faces.push([m, b, c]);
+        self.faces[g] = [b, m, d];
+        self.faces.push([m, a, d]);
+        self.twin.resize(3 * self.faces.len(), NONE);
+        self.arc.resize(3 * self.faces.len(), NONE);
+        for k in 0..3 {
+            for face in [f, g] {
+                self.arc[3 * face + k] = NONE;
+            }
+        }
+        let mut link = |x: u32, y: u32| {
+            self.twin[x as usize] = y;
+            self.twin[y as usize] = x;
+        };
+        link(he(f, 0), he(q, 0));
+        link(he(f, 1), he(p, 2));
+        link(he(p, 0), he(g, 0));
+        link(he(g, 1), he(q, 2));
+        let olds = [hb, hc, ta, td];
+        for (n, &(tw, arc)) in new_of.iter().zip(&outer) {
+            self.arc[*n as usize] = arc;
+            if tw == NONE {
+                self.twin[*n as usize] = NONE;
+                continue;
+            }
+            // the outer twin may itself be one of the rewritten half-edges
+            let tw = olds.iter().position(|&o| o == tw).map_or(tw, |s| new_of[s]);
+            self.twin[*n as usize] = tw;
+            self.twin[tw as usize] = *n;
         }
     }
-    let faces = clean(
-        faces,
-        &seeds.iter().map(|&s| p[s as usize]).collect::<Vec<_>>(),
-    );
-    // drop unreferenced seeds
-    let mut new_index = vec![u32::MAX; seeds.len()];
-    let mut positions = Vec::with_capacity(seeds.len());
-    let mut coarse_vertex = Vec::with_capacity(seeds.len());
-    for f in &faces {
-        for &v in f {
-            if new_index[v as usize] == u32::MAX {
-                new_index[v as usize] = positions.len() as u32;
-                positions.push(p[seeds[v as usize] as usize]);
-                coarse_vertex.push(top.root[seeds[v as usize] as usize]);
+}
+
+/// The dual triangulation of the regions `owner` of `seeds`, made simplicial (see the
+/// module docs).
+fn dual(top: &FineTopology, p: &[DVec3], seeds: &[u32], owner: &[u32]) -> Resampled {
+    let mut dface = vec![NONE; top.faces.len()];
+    let mut hm = HalfEdges {
+        faces: Vec::new(),
+        twin: Vec::new(),
+        arc: Vec::new(),
+    };
+    for (fi, f) in top.faces.iter().enumerate() {
+        let t = f.map(|v| owner[v as usize]);
+        if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
+            dface[fi] = hm.faces.len() as u32;
+            hm.faces.push(t);
+            hm.arc
+                .extend([3 * fi as u32, 3 * fi as u32 + 1, 3 * fi as u32 + 2]);
+        }
+    }
+    hm.twin = vec![NONE; 3 * hm.faces.len()];
+    for h in 0..hm.twin.len() {
+        if hm.twin[h] != NONE {
+            continue;
+        }
+        if let Some(g) = walk_arc(top, owner, &dface, hm.arc[h], |_| {}) {
+            let th = 3 * dface[(g / 3) as usize] + g % 3;
+            if hm.twin[th as usize] == NONE && th as usize != h {
+                hm.twin[h] = th;
+                hm.twin[th as usize] = h as u32;
             }
         }
     }
-    let faces = faces
-        .iter()
-        .map(|f| f.map(|v| new_index[v as usize]))
-        .collect();
+    // output vertices: seeds, then split points
+    let mut vpos: Vec<DVec3> = seeds.iter().map(|&s| p[s as usize]).collect();
+    let mut vroot: Vec<u32> = seeds.iter().map(|&s| top.root[s as usize]).collect();
+    let mut used = vec![false; p.len()];
+    for &s in seeds {
+        used[s as usize] = true;
+    }
+    let mut split = 0;
+    for _ in 0..8 {
+        let splits = hm.repeated_edges();
+        if splits.is_empty() {
+            break;
+        }
+        let mut done = vec![false; hm.faces.len()];
+        for h in splits {
+            let (f, t) = ((h / 3) as usize, hm.twin[h as usize]);
+            if done[f] || done[(t / 3) as usize] {
+                continue; // rewritten by an earlier split of this round
+            }
+            done[f] = true;
+            done[(t / 3) as usize] = true;
+            // the split point: a free fine vertex in the middle of the border arc
+            let start = [h, t]
+                .into_iter()
+                .map(|x| hm.arc[x as usize])
+                .find(|&a| a != NONE);
+            let (q, root) = match start {
+                Some(s) => {
+                    let mut crossed = vec![s];
+                    walk_arc(top, owner, &dface, s, |g| crossed.push(g));
+                    let e = crossed[crossed.len() / 2];
+                    let ft = top.faces[(e / 3) as usize];
+                    let (u, v) = (ft[(e % 3) as usize], ft[(e % 3 + 1) as usize % 3]);
+                    match [u, v].into_iter().find(|&x| !used[x as usize]) {
+                        Some(x) => {
+                            used[x as usize] = true;
+                            (p[x as usize], top.root[x as usize])
+                        }
+                        None => ((p[u as usize] + p[v as usize]) * 0.5, top.root[u as usize]),
+                    }
+                }
+                None => {
+                    let [a, b] = [
+                        hm.faces[f][(h % 3) as usize],
+                        hm.faces[(t / 3) as usize][(t % 3) as usize],
+                    ];
+                    (
+                        (vpos[a as usize] + vpos[b as usize]) * 0.5,
+                        vroot[a as usize],
+                    )
+                }
+            };
+            let m = vpos.len() as u32;
+            vpos.push(q);
+            vroot.push(root);
+            hm.split(h, m);
+            done.extend([true, true]);
+            split += 1;
+        }
+    }
+    // compact: vertices in order of first use
+    let mut new_index = vec![NONE; vpos.len()];
+    let mut positions = Vec::with_capacity(vpos.len());
+    let mut coarse_vertex = Vec::with_capacity(vpos.len());
+    let mut faces = Vec::with_capacity(hm.faces.len());
+    for t in &hm.faces {
+        faces.push(t.map(|v| {
+            if new_index[v as usize] == NONE {
+                new_index[v as usize] = positions.len() as u32;
+                positions.push(vpos[v as usize]);
+                coarse_vertex.push(vroot[v as usize]);
+            }
+            new_index[v as usize]
+        }));
+    }
     let region_of_coarse = (0..top.coarse)
         .map(|v| new_index[owner[v] as usize])
         .collect();
@@ -348,215 +814,115 @@ fn dual(top: &FineTopology, p: &[DVec3], seeds: &[u32], owner: &[u32]) -> Resamp
         faces,
         coarse_vertex,
         region_of_coarse,
+        repairs: Repairs {
+            new_seeds: 0,
+            split,
+        },
     }
-}
-
-/// Make the dual triangulation manifold and close small holes, then keep the largest
-/// connected component (thin parts thinner than a region, e.g. fingertips at low `K`, can
-/// come off as islands).
-fn clean(faces: Vec<[u32; 3]>, p: &[DVec3]) -> Vec<[u32; 3]> {
-    let faces = clean_once(faces, p, true);
-    let faces = clean_once(faces, p, true);
-    let faces = clean_once(faces, p, false);
-    largest_component(faces, p.len())
-}
-
-/// The faces of the largest edge-connected component (by face count).
-fn largest_component(faces: Vec<[u32; 3]>, n: usize) -> Vec<[u32; 3]> {
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn find(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            p[x as usize] = p[p[x as usize] as usize];
-            x = p[x as usize];
-        }
-        x
-    }
-    for f in &faces {
-        let a = find(&mut parent, f[0]);
-        for &v in &f[1..] {
-            let b = find(&mut parent, v);
-            if a != b {
-                parent[b as usize] = a;
-            }
-        }
-    }
-    let mut count: HashMap<u32, usize> = HashMap::new();
-    for f in &faces {
-        *count.entry(find(&mut parent, f[0])).or_default() += 1;
-    }
-    let Some((&best, _)) = count
-        .iter()
-        .max_by_key(|(r, c)| (**c, std::cmp::Reverse(**r)))
-    else {
-        return faces;
-    };
-    faces
-        .into_iter()
-        .filter(|f| find(&mut parent, f[0]) == best)
-        .collect()
-}
-
-/// Make the dual triangulation manifold: drop faces on edges with more than two faces
-/// (smallest first) and close boundary loops of up to 8 edges with fans.
-fn clean_once(mut faces: Vec<[u32; 3]>, p: &[DVec3], fill: bool) -> Vec<[u32; 3]> {
-    let area = |f: &[u32; 3]| {
-        (p[f[1] as usize] - p[f[0] as usize])
-            .cross(p[f[2] as usize] - p[f[0] as usize])
-            .length()
-    };
-    for _ in 0..4 {
-        let mut edge_faces: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
-        for (i, f) in faces.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b) = (f[k], f[(k + 1) % 3]);
-                edge_faces.entry((a.min(b), a.max(b))).or_default().push(i);
-            }
-        }
-        let mut drop: HashSet<usize> = HashSet::new();
-        let mut crowded: Vec<&Vec<usize>> = edge_faces.values().filter(|l| l.len() > 2).collect();
-        crowded.sort_unstable();
-        for l in crowded {
-            {
-                let mut l: Vec<usize> = l.iter().copied().filter(|i| !drop.contains(i)).collect();
-                l.sort_by(|&a, &b| area(&faces[a]).total_cmp(&area(&faces[b])));
-                while l.len() > 2 {
-                    drop.insert(l.remove(0));
-                }
-            }
-        }
-        // directed-edge conflicts (two faces traversing an edge the same way)
-        let mut directed: HashMap<(u32, u32), usize> = HashMap::new();
-        for (i, f) in faces.iter().enumerate() {
-            if drop.contains(&i) {
-                continue;
-            }
-            for k in 0..3 {
-                if let Some(&j) = directed.get(&(f[k], f[(k + 1) % 3])) {
-                    drop.insert(if area(&faces[j]) < area(f) { j } else { i });
-                } else {
-                    directed.insert((f[k], f[(k + 1) % 3]), i);
-                }
-            }
-        }
-        if drop.is_empty() {
-            break;
-        }
-        let mut i = 0;
-        faces.retain(|_| {
-            i += 1;
-            !drop.contains(&(i - 1))
-        });
-    }
-    if !fill {
-        return faces;
-    }
-    // close small holes
-    let mut directed: HashSet<(u32, u32)> = HashSet::new();
-    for f in &faces {
-        for k in 0..3 {
-            directed.insert((f[k], f[(k + 1) % 3]));
-        }
-    }
-    // boundary half-edges: (a, b) present, (b, a) missing → the hole runs b → a
-    let mut next: HashMap<u32, Vec<u32>> = HashMap::new();
-    for f in &faces {
-        for k in 0..3 {
-            let (a, b) = (f[k], f[(k + 1) % 3]);
-            if !directed.contains(&(b, a)) {
-                next.entry(b).or_default().push(a);
-            }
-        }
-    }
-    let mut used: HashSet<(u32, u32)> = HashSet::new();
-    let mut starts: Vec<u32> = next.keys().copied().collect();
-    starts.sort_unstable();
-    for s in starts {
-        for &first in next.get(&s).cloned().unwrap_or_default().iter() {
-            if used.contains(&(s, first)) {
-                continue;
-            }
-            let mut lp = vec![s];
-            let mut cur = first;
-            let mut prev = s;
-            let mut ok = false;
-            for _ in 0..8 {
-                lp.push(cur);
-                used.insert((prev, cur));
-                if cur == s {
-                    ok = true;
-                    break;
-                }
-                let Some(nx) = next
-                    .get(&cur)
-                    .and_then(|l| l.iter().copied().find(|&x| !used.contains(&(cur, x))))
-                else {
-                    break;
-                };
-                prev = cur;
-                cur = nx;
-            }
-            if ok {
-                lp.pop();
-                if lp.len() >= 3 && lp.iter().collect::<HashSet<_>>().len() == lp.len() {
-                    for i in 1..lp.len() - 1 {
-                        faces.push([lp[0], lp[i], lp[i + 1]]);
-                    }
-                }
-            }
-        }
-    }
-    faces
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use bodymark_mesh::shapes;
+    use bodymark_mesh::repair::find_defects;
+    use bodymark_mesh::topology::Topology;
+    use bodymark_mesh::{shapes, Mesh};
     use rand::SeedableRng;
 
+    /// Assert that `r` is a clean closed 2-manifold with Euler characteristic `chi`, as
+    /// `bodymark_mesh` counts it, and return the mesh.
+    fn assert_clean(r: &Resampled, chi: i64, what: &str) -> Mesh {
+        let m = Mesh::new(r.positions.clone(), r.faces.clone()).unwrap();
+        let t = Topology::new(&m);
+        let d = find_defects(&m, &t);
+        let s = t.summary();
+        assert!(d.is_clean(), "{what}: {d:?}");
+        assert_eq!(s.boundary_loops, 0, "{what}: holes");
+        assert_eq!(s.components, 1, "{what}: components");
+        assert!(t.is_manifold() && t.is_consistently_oriented(), "{what}");
+        assert_eq!(s.euler_characteristic, chi, "{what}: Euler characteristic");
+        m
+    }
+
     #[test]
-    fn sphere_resamples_to_a_closed_surface_on_the_sphere() {
+    fn sphere_resamples_to_a_closed_manifold_on_the_sphere() {
         let s = shapes::icosphere(1.0, 4);
         let top = FineTopology::new(
             s.vertex_count(),
             &s.faces,
             levels_for(s.vertex_count(), 300),
         );
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let r = resample(&top, &s.positions, 300, &mut rng);
-        assert!(
-            r.positions.len() > 280 && r.positions.len() <= 300,
-            "{}",
-            r.positions.len()
-        );
-        // on the (polyhedral) sphere
-        for q in &r.positions {
-            assert!((q.length() - 1.0).abs() < 0.01);
-        }
-        // Euler characteristic 2 and few boundary edges
-        let mut e: HashMap<(u32, u32), usize> = HashMap::new();
-        for f in &r.faces {
-            for k in 0..3 {
-                let (a, b) = (f[k], f[(k + 1) % 3]);
-                *e.entry((a.min(b), a.max(b))).or_default() += 1;
+        let mut first = None;
+        for seed in 0..12 {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let r = resample(&top, &s.positions, 300, &mut rng);
+            let n = r.positions.len();
+            assert!((285..=315).contains(&n), "{n} vertices");
+            // on the (polyhedral) sphere
+            for q in &r.positions {
+                assert!((q.length() - 1.0).abs() < 0.01);
+            }
+            let m = assert_clean(&r, 2, &format!("sphere, seed {seed}"));
+            // outward orientation kept
+            assert!(m.signed_volume() > 3.5);
+            // every coarse vertex maps to an output vertex near it
+            for (c, &o) in r.region_of_coarse.iter().enumerate() {
+                assert!((r.positions[o as usize] - s.positions[c]).length() < 0.5);
+            }
+            // a different seed gives a different triangulation
+            match &first {
+                None => first = Some(r.positions),
+                Some(f) => assert_ne!(f, &r.positions),
             }
         }
-        let boundary = e.values().filter(|&&c| c == 1).count();
-        assert!(boundary <= 6, "{boundary} boundary edges");
-        if boundary == 0 {
-            let chi = r.positions.len() as i64 - e.len() as i64 + r.faces.len() as i64;
-            assert_eq!(chi, 2);
+    }
+
+    #[test]
+    fn thin_torus_stays_a_torus() {
+        // tube circumference (0.19) about the seed spacing: regions would wrap round the
+        // tube without the disk rule
+        let t = shapes::torus(1.0, 0.03, 240, 12);
+        for (k, seed) in [(60, 1), (100, 2), (160, 3), (100, 4)] {
+            let top =
+                FineTopology::new(t.vertex_count(), &t.faces, levels_for(t.vertex_count(), k));
+            let r = resample(
+                &top,
+                &t.positions,
+                k,
+                &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed),
+            );
+            assert_clean(&r, 0, &format!("torus, K {k}"));
+            let n = r.positions.len();
+            eprintln!("torus K {k}: {n} vertices, {:?}", r.repairs);
+            // regions meeting on both sides of the tube need many splits here
+            assert!(n >= k * 4 / 5 && n < 5 * k / 2, "{n} vertices for {k}");
         }
-        // outward orientation kept
-        let m = bodymark_mesh::Mesh::new(r.positions.clone(), r.faces.clone()).unwrap();
-        assert!(m.signed_volume() > 3.5);
-        // a different seed gives a different triangulation
-        let r2 = resample(
-            &top,
-            &s.positions,
-            300,
-            &mut rand_chacha::ChaCha8Rng::seed_from_u64(2),
-        );
-        assert_ne!(r.positions, r2.positions);
+    }
+
+    #[test]
+    fn radix_heap_pops_in_order() {
+        let mut h = RadixHeap::new();
+        let mut x = 12345u64;
+        let mut keys = Vec::new();
+        for i in 0..500u32 {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let k = (x >> 40) as f64 * 1e-3;
+            keys.push(k.to_bits());
+            h.push(k.to_bits(), i);
+        }
+        keys.sort_unstable();
+        let mut got = Vec::new();
+        while let Some((k, _)) = h.pop() {
+            got.push(k);
+            if got.len() == 250 {
+                // pushes at or above the last key popped are allowed
+                h.push(k, 9999);
+                keys.push(k);
+                keys.sort_unstable();
+            }
+        }
+        assert_eq!(got, keys);
     }
 }

@@ -2,6 +2,8 @@
 
 mod common;
 
+use bodymark_mesh::repair::find_defects;
+use bodymark_mesh::topology::Topology;
 use bodymark_mesh::{DVec3, Mesh};
 use bodymark_synth::{Augment, Generator, PoseFamily, SynthOptions};
 use std::collections::HashMap;
@@ -94,13 +96,9 @@ fn resampled_bodies_have_k_vertices_new_triangulations_and_close_landmarks() {
         let t = full.sample(11, i).unwrap(); // same body and pose, template topology
         assert_eq!(s.meta.phenotype, t.meta.phenotype);
         let n = s.mesh.vertex_count();
-        assert!((1900..=2048).contains(&n), "{n} vertices");
+        assert!(n.abs_diff(2048) <= 2048 / 50, "{n} vertices");
         assert_eq!(components(&s.mesh), 1);
-        assert!(
-            boundary_edges(&s.mesh) <= 30,
-            "{} boundary edges",
-            boundary_edges(&s.mesh)
-        );
+        assert_eq!(boundary_edges(&s.mesh), 0);
         assert_eq!(s.landmarks.len(), 44);
         assert_eq!(s.parts14.len(), n);
         for ((name, sp, x), (_, _, y)) in s.landmarks.iter().zip(&t.landmarks) {
@@ -120,6 +118,38 @@ fn resampled_bodies_have_k_vertices_new_triangulations_and_close_landmarks() {
         "median landmark shift from resampling {median} m"
     );
     assert!(worst.0 < 0.03, "worst landmark shift {worst:?}");
+}
+
+#[test]
+fn resampled_bodies_are_clean_closed_manifolds() {
+    let Some(m) = common::model() else { return };
+    let gen = Generator::new(
+        m,
+        SynthOptions {
+            vertices: Some(2048),
+            ..Default::default()
+        },
+    );
+    // ten bodies of two dataset seeds, all pose families: what `bodymark info` checks
+    for (seed, i) in (0..5).map(|i| (1, i)).chain((0..5).map(|i| (29, i))) {
+        let s = gen.sample(seed, i).unwrap();
+        let t = Topology::new(&s.mesh);
+        let d = find_defects(&s.mesh, &t);
+        let sm = t.summary();
+        let what = format!("seed {seed}, sample {i}");
+        assert!(d.is_clean(), "{what}: {d:?}");
+        assert_eq!(sm.boundary_loops, 0, "{what}: holes");
+        assert_eq!(
+            sm.non_manifold_edges + sm.non_manifold_vertices,
+            0,
+            "{what}"
+        );
+        assert_eq!(sm.components, 1, "{what}: components");
+        assert!(t.is_consistently_oriented(), "{what}");
+        assert_eq!(sm.euler_characteristic, 2, "{what}: genus");
+        assert!(s.mesh.signed_volume() > 0.0, "{what}: outward");
+        assert!(s.mesh.vertex_count().abs_diff(2048) <= 2048 / 50, "{what}");
+    }
 }
 
 #[test]
