@@ -4,11 +4,12 @@
 //! ```text
 //! cargo run --release -p bodymark-landmark --example phds_oracle -- TRAIN_DIR TEST_DIR \
 //!     [--landmarks SET] [--set key=value ...] [--save MODEL] [--json OUT.json] \
-//!     [--pred PRED_DIR] [--model MODEL]
+//!     [--pred PRED_DIR] [--model MODEL] [--predicted-parts]
 //! ```
 //! Errors are geodesic distances on the test mesh (heat method, from the truth to the
 //! prediction), divided by its geodesic diameter. `--pred` also writes one
-//! `STEM.landmarks.json` per test body for `bodymark eval`; `--model` skips training.
+//! `STEM.landmarks.json` per test body for `bodymark eval`; `--model` skips training; `--predicted-parts`
+//! runs the embedded segmenter instead of using the ground-truth segments.
 
 use bodymark_data::catalog;
 use bodymark_data::dataset::Dataset;
@@ -30,6 +31,7 @@ fn main() {
     let mut json_out = None;
     let mut pred_dir: Option<PathBuf> = None;
     let mut load = None;
+    let mut predicted_parts = false;
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
@@ -54,6 +56,7 @@ fn main() {
                 pred_dir = Some(PathBuf::from(&args[i + 1]));
                 i += 1;
             }
+            "--predicted-parts" => predicted_parts = true,
             "--model" => {
                 load = Some(PathBuf::from(&args[i + 1]));
                 i += 1;
@@ -87,7 +90,11 @@ fn main() {
         let mesh = s.load_mesh().unwrap();
         let truth = s.load_truth().unwrap();
         let parts = parts14_of(&s.load_parts().unwrap().unwrap()).unwrap();
-        let pred = model.predict_with_parts(&mesh, &parts).unwrap();
+        let pred = if predicted_parts {
+            model.predict(&mesh).unwrap()
+        } else {
+            model.predict_with_parts(&mesh, &parts).unwrap()
+        };
         if let Some(d) = &pred_dir {
             let mesh_name = s
                 .mesh_path

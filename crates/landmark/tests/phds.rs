@@ -276,3 +276,41 @@ fn bad_inputs_give_clear_errors() {
     .to_string();
     assert!(e.contains("parts"), "{e}");
 }
+
+/// The two position blocks (segment-relative and torso-relative, in the body frame) do not
+/// change under a rigid motion and a uniform scale of the mesh, and they do change when the
+/// body is mirrored (left and right swap sign in the body frame's "left" column).
+#[test]
+fn position_blocks_are_invariant_to_rigid_motion_and_scale() {
+    use bodymark_landmark::phds::{vertex_features, Block, FeatureSettings};
+    let (mesh, labels, _) = toy_body(7);
+    let settings = FeatureSettings {
+        blocks: vec![Block::Position, Block::BodyPosition],
+        ..Default::default()
+    };
+    assert_eq!(settings.dims(), 6);
+    let a = vertex_features(&mesh, &labels, &settings).unwrap();
+    let mut moved = mesh.clone();
+    let q = DQuat::from_euler(bodymark_mesh::glam::EulerRot::XYZ, 0.7, -1.9, 2.4);
+    moved.transform(DMat3::from_quat(q), DVec3::new(3.0, -1.0, 0.5));
+    moved.scale(25.4);
+    let b = vertex_features(&moved, &labels, &settings).unwrap();
+    let mut worst = 0.0f32;
+    let mut spread = 0.0f32;
+    for v in 0..mesh.vertex_count() {
+        for j in 0..6 {
+            worst = worst.max((a.matrix.row(v)[j] - b.matrix.row(v)[j]).abs());
+            spread = spread.max(a.matrix.row(v)[j].abs());
+        }
+    }
+    assert!(spread > 0.1, "the blocks carry information ({spread})");
+    assert!(worst < 1e-4, "rigid motion + scale changed the features by {worst}");
+    // Columns: segment (front, left, up), torso (front, left, up). The toy body is built with
+    // +y as the subject's left, so left-side vertices have a positive torso "left" coordinate.
+    let left_side: Vec<usize> = (0..mesh.vertex_count())
+        .filter(|&v| [2, 4, 6, 8, 10, 12].contains(&labels[v]))
+        .collect();
+    let mean_left: f32 =
+        left_side.iter().map(|&v| a.matrix.row(v)[4]).sum::<f32>() / left_side.len() as f32;
+    assert!(mean_left > 0.05, "left limbs lie to the subject's left ({mean_left})");
+}

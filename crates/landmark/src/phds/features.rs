@@ -8,6 +8,7 @@ use crate::{Error, Result};
 use bodymark_data::catalog::PARTS14;
 use bodymark_mesh::{DVec3, Mesh};
 use bodymark_spectral::curvature;
+use bodymark_spectral::eigen::EigenPairs;
 use bodymark_spectral::hks::{hks, HksOptions, TimeSamples};
 use bodymark_spectral::mass::lumped_mass;
 use bodymark_spectral::sihks::{sihks, SihksOptions};
@@ -34,11 +35,17 @@ pub enum Block {
     Normal,
     /// Shape diameter at cone angles 40–80° (relative to `√area`): 5.
     Sdf,
+    /// Position relative to the vertex's own segment, in the body frame (front, left, up),
+    /// over `√(segment area)`: 3. Not in paper 000.
+    Position,
+    /// Position relative to the torso centroid, in the body frame (front, left, up), over
+    /// `√(total area)`: 3. Not in paper 000.
+    BodyPosition,
 }
 
 impl Block {
     /// Every block, in feature order.
-    pub const ALL: [Block; 7] = [
+    pub const ALL: [Block; 9] = [
         Block::Phds,
         Block::Hks,
         Block::Sihks,
@@ -46,6 +53,8 @@ impl Block {
         Block::Curvature,
         Block::Normal,
         Block::Sdf,
+        Block::Position,
+        Block::BodyPosition,
     ];
 
     /// The name used in settings and reports (`phds`, `hks`, `sihks`, `wks`, `curvature`,
@@ -59,6 +68,8 @@ impl Block {
             Block::Curvature => "curvature",
             Block::Normal => "normal",
             Block::Sdf => "sdf",
+            Block::Position => "position",
+            Block::BodyPosition => "body-position",
         }
     }
 
@@ -123,7 +134,7 @@ impl FeatureSettings {
             Block::Phds => self.phds.ab.len() * PARTS14.len(),
             Block::Hks | Block::Sihks | Block::Wks => self.spectral_dims,
             Block::Curvature => 10,
-            Block::Normal => 3,
+            Block::Normal | Block::Position | Block::BodyPosition => 3,
             Block::Sdf => self.sdf_cones.len(),
         }
     }
@@ -163,6 +174,22 @@ pub fn vertex_features(
     parts14: &[i32],
     settings: &FeatureSettings,
 ) -> Result<VertexFeatures> {
+    vertex_features_with(mesh, parts14, settings, None)
+}
+
+/// [`vertex_features`] with Laplace–Beltrami eigenpairs of `mesh` computed elsewhere (e.g. by
+/// the segmenter on the same working mesh; cotangent Laplacian and lumped mass). They are used
+/// when there are at least `settings.eigenpairs` of them for this mesh's vertex count, and
+/// computed otherwise.
+///
+/// # Errors
+/// As [`vertex_features`].
+pub fn vertex_features_with(
+    mesh: &Mesh,
+    parts14: &[i32],
+    settings: &FeatureSettings,
+    eigenpairs: Option<EigenPairs>,
+) -> Result<VertexFeatures> {
     let n = mesh.vertex_count();
     if parts14.len() != n {
         return Err(Error::Input(format!(
@@ -188,8 +215,14 @@ pub fn vertex_features(
     if settings.blocks.iter().any(|b| b.spectral()) {
         let mut op = LaplaceBeltrami::new(mesh);
         let k = settings.eigenpairs.min(n.saturating_sub(1)).max(2);
-        op.ensure_eigenpairs(k)
-            .map_err(|e| Error::Input(format!("Laplace–Beltrami eigenpairs: {e}")))?;
+        match eigenpairs {
+            Some(p) if p.len() >= k && p.vectors.nrows() == n => op
+                .set_eigenpairs(p)
+                .map_err(|e| Error::Input(format!("Laplace–Beltrami eigenpairs: {e}")))?,
+            _ => op
+                .ensure_eigenpairs(k)
+                .map_err(|e| Error::Input(format!("Laplace–Beltrami eigenpairs: {e}")))?,
+        }
         lb = Some((op, k));
         timings.push(("eigenpairs", clock.elapsed().as_secs_f64()));
         clock = std::time::Instant::now();
@@ -257,6 +290,37 @@ pub fn vertex_features(
                 let sig =
                     PhdsSolver::new(mesh)?.signature(parts14, PARTS14.len(), &settings.phds)?;
                 put(offset, w, &|v, k| sig[v * w + k]);
+            }
+            Block::Position => {
+                let r = frame.to_body();
+                let mut sum = [DVec3::ZERO; 14];
+                let mut weight = [0.0f64; 14];
+                for (v, &l) in parts14.iter().enumerate() {
+                    if (0..14).contains(&l) {
+                        sum[l as usize] += mesh.positions[v] * areas[v];
+                        weight[l as usize] += areas[v];
+                    }
+                }
+                let rel: Vec<DVec3> = (0..n)
+                    .map(|v| {
+                        let l = parts14[v];
+                        if !(0..14).contains(&l) || !(weight[l as usize] > 0.0) {
+                            return DVec3::ZERO;
+                        }
+                        let c = sum[l as usize] / weight[l as usize];
+                        r * (mesh.positions[v] - c) / weight[l as usize].sqrt()
+                    })
+                    .collect();
+                put(offset, w, &|v, j| rel[v][j]);
+            }
+            Block::BodyPosition => {
+                let r = frame.to_body();
+                let rel: Vec<DVec3> = mesh
+                    .positions
+                    .iter()
+                    .map(|&p| r * (p - frame.origin) / scale)
+                    .collect();
+                put(offset, w, &|v, j| rel[v][j]);
             }
             Block::Normal => {
                 let r = if settings.world_normals {

@@ -28,7 +28,7 @@ mod settings;
 pub mod shape_diameter;
 pub mod working_mesh;
 
-pub use features::{vertex_features, Block, FeatureSettings, VertexFeatures};
+pub use features::{vertex_features, vertex_features_with, Block, FeatureSettings, VertexFeatures};
 pub use label_field::LabelOptions;
 pub use part_heat_diffusion::{HeatWeight, PhdsOptions, PhdsSolver};
 pub use prepare::{parts14_of, transfer_labels, PreparedSample};
@@ -382,6 +382,11 @@ impl Phds {
         })
     }
 
+    /// The settings the model was trained with.
+    pub fn settings(&self) -> &PhdsSettings {
+        &self.settings
+    }
+
     /// Decode a model file.
     ///
     /// # Errors
@@ -462,7 +467,7 @@ impl Phds {
         lap("resample", &mut timings);
         let parts = transfer_labels(input, parts_input, &working.mesh);
         lap("segment", &mut timings);
-        let mut pred = self.predict_working(input, &working, &parts, &mut timings)?;
+        let mut pred = self.predict_working(input, &working, &parts, None, &mut timings)?;
         pred.timings = timings;
         Ok(pred)
     }
@@ -483,11 +488,23 @@ impl Phds {
         seg: &bodymark_segment::Segmentation,
         segment_s: f64,
     ) -> Result<Prediction> {
+        let pred = self.predict_with_parts(input, &seg.parts14);
+        self.fold_segmentation(pred, seg, segment_s)
+    }
+
+    /// Fold the segmenter's confidences and warnings into a prediction (see
+    /// [`Phds::predict_segmented`]).
+    fn fold_segmentation(
+        &self,
+        pred: Result<Prediction>,
+        seg: &bodymark_segment::Segmentation,
+        segment_s: f64,
+    ) -> Result<Prediction> {
         let not_body = seg
             .warnings
             .iter()
             .any(|w| matches!(w, bodymark_segment::Warning::NotABody { .. }));
-        let mut pred = match self.predict_with_parts(input, &seg.parts14) {
+        let mut pred = match pred {
             Ok(p) => p,
             Err(Error::Input(m)) if not_body => {
                 return Err(Error::Input(format!(
@@ -544,6 +561,7 @@ impl Phds {
         input: &Mesh,
         working: &WorkingMesh,
         parts: &[i32],
+        eigenpairs: Option<bodymark_spectral::eigen::EigenPairs>,
         timings: &mut Vec<StageTime>,
     ) -> Result<Prediction> {
         let mut t = Instant::now();
@@ -563,7 +581,7 @@ impl Phds {
                 100.0 * working.dropped_area_fraction
             ));
         }
-        let features = vertex_features(mesh, parts, &self.settings.features)?;
+        let features = vertex_features_with(mesh, parts, &self.settings.features, eigenpairs)?;
         lap("descriptors", timings);
 
         let scores: Vec<Vec<(u32, f32)>> = {
@@ -717,11 +735,16 @@ pub fn segment_mesh(
             "the mesh is empty (no faces); bodymark needs a triangle mesh of a body".into(),
         ));
     }
-    segmenter.segment(mesh).map_err(|e| match e {
+    segmenter.segment(mesh).map_err(segment_error)
+}
+
+/// The segmenter's errors as this crate's.
+fn segment_error(e: bodymark_segment::Error) -> Error {
+    match e {
         bodymark_segment::Error::BadMesh(m) => Error::Input(format!("segmentation: {m}")),
         bodymark_segment::Error::Mesh(m) => Error::Input(format!("segmentation: {m}")),
         other => Error::Other(format!("segmentation failed: {other}")),
-    })
+    }
 }
 
 /// The one-ring of every vertex.
@@ -770,13 +793,48 @@ impl Landmarker for Phds {
     /// Segment `mesh` with the embedded segmenter (`bodymark-segment`), then
     /// [`Phds::predict_with_parts`]; the segmenter's confidence and warnings are folded into
     /// the result (see [`Phds::predict_segmented`]).
+    /// The segmenter runs on this model's working mesh and hands back its Laplace–Beltrami
+    /// eigenpairs, so they are computed once for both.
     fn predict(&self, mesh: &Mesh) -> Result<Prediction> {
         let t = Instant::now();
-        let segmenter = bodymark_segment::Segmenter::default_model()
+        let mut segmenter = bodymark_segment::Segmenter::default_model()
             .map_err(|e| Error::Other(format!("the embedded segmenter: {e}")))?;
-        let seg = segment_mesh(&segmenter, mesh)?;
-        let seconds = t.elapsed().as_secs_f64();
-        self.predict_segmented(mesh, &seg, seconds)
+        let working = WorkingMesh::new(mesh, self.settings.working_vertices)?;
+        let resample_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let spectral = self.settings.features.blocks.iter().any(|b| b.spectral());
+        let mut options = segmenter.options().clone();
+        options.keep_eigenpairs = if spectral {
+            self.settings.features.eigenpairs
+        } else {
+            0
+        };
+        segmenter.set_options(options);
+        let mut seg = segmenter
+            .segment_working(&working.mesh)
+            .map_err(segment_error)?;
+        let segment_s = t.elapsed().as_secs_f64();
+        let eigenpairs = seg.working.eigenpairs.take().filter(|_| {
+            seg.working.mesh.vertex_count() == working.mesh.vertex_count()
+                && seg.working.mesh.positions == working.mesh.positions
+        });
+        let mut timings = vec![
+            StageTime {
+                stage: "resample".into(),
+                seconds: resample_s,
+            },
+            StageTime {
+                stage: "segment".into(),
+                seconds: 0.0,
+            },
+        ];
+        let pred = self
+            .predict_working(mesh, &working, &seg.parts14, eigenpairs, &mut timings)
+            .map(|mut p| {
+                p.timings = timings;
+                p
+            });
+        self.fold_segmentation(pred, &seg, segment_s)
     }
 
     fn to_model(&self) -> Result<ModelFile> {
