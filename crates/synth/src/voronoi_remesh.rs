@@ -224,76 +224,87 @@ pub fn levels_for(coarse: usize, k: usize) -> usize {
 }
 
 /// The length of every edge of a CSR adjacency (`w[e]` for `adj[e]`), over the vertices
-/// `0..start.len() - 1` of `p`.
-fn edge_lengths(start: &[u32], adj: &[u32], p: &[DVec3]) -> Vec<f64> {
+/// `0..start.len() - 1` of `p`, in single precision (region growing only compares sums of
+/// a few dozen edges; half the memory traffic of `f64`).
+fn edge_lengths(start: &[u32], adj: &[u32], p: &[DVec3]) -> Vec<f32> {
     let mut w = Vec::with_capacity(adj.len());
     for (v, r) in start.windows(2).enumerate() {
         let pv = p[v];
         w.extend(
             adj[r[0] as usize..r[1] as usize]
                 .iter()
-                .map(|&u| (p[u as usize] - pv).length()),
+                .map(|&u| (p[u as usize] - pv).length() as f32),
         );
     }
     w
 }
 
-/// A monotone priority queue on `u64` keys (radix heap, Ahuja, Mehlhorn, Orlin & Tarjan
-/// 1990, "Faster algorithms for the shortest path problem", J. ACM 37(2)): keys pushed must
-/// not be below the last key popped. Equal keys pop last-in first-out (deterministic).
+/// A monotone priority queue of vertices keyed by non-negative `f32` distances (radix heap,
+/// Ahuja, Mehlhorn, Orlin & Tarjan 1990, "Faster algorithms for the shortest path problem",
+/// J. ACM 37(2)), on the distances' bit patterns, which order like the values: keys pushed
+/// must not be below the last key popped. Equal keys pop last-in first-out (deterministic).
 struct RadixHeap {
-    last: u64,
-    buckets: Vec<Vec<(u64, u32)>>,
+    last: u32,
+    /// Entries `key << 32 | vertex`; bucket `i` holds keys whose highest bit differing from
+    /// `last` is bit `i - 1` (bucket 0: equal to `last`).
+    buckets: Vec<Vec<u64>>,
 }
 
 impl RadixHeap {
     fn new() -> RadixHeap {
         RadixHeap {
             last: 0,
-            buckets: (0..65).map(|_| Vec::new()).collect(),
+            buckets: (0..33).map(|_| Vec::new()).collect(),
         }
     }
 
-    fn bucket(x: u64) -> usize {
-        (64 - x.leading_zeros()) as usize
+    fn bucket(x: u32) -> usize {
+        (32 - x.leading_zeros()) as usize
     }
 
-    fn push(&mut self, key: u64, v: u32) {
+    /// The last distance popped.
+    fn last(&self) -> f32 {
+        f32::from_bits(self.last)
+    }
+
+    fn push(&mut self, d: f32, v: u32) {
+        let key = d.to_bits();
         debug_assert!(key >= self.last);
-        self.buckets[Self::bucket(key ^ self.last)].push((key, v));
+        self.buckets[Self::bucket(key ^ self.last)].push((u64::from(key) << 32) | u64::from(v));
     }
 
-    fn pop(&mut self) -> Option<(u64, u32)> {
+    fn pop(&mut self) -> Option<(f32, u32)> {
         if self.buckets[0].is_empty() {
-            let i = (1..65).find(|&i| !self.buckets[i].is_empty())?;
+            let i = (1..33).find(|&i| !self.buckets[i].is_empty())?;
             let mut items = std::mem::take(&mut self.buckets[i]);
-            self.last = items.iter().map(|x| x.0).min().expect("non-empty bucket");
-            for &(k, v) in &items {
-                self.buckets[Self::bucket(k ^ self.last)].push((k, v));
+            self.last = (items.iter().copied().min().expect("non-empty bucket") >> 32) as u32;
+            for &e in &items {
+                self.buckets[Self::bucket((e >> 32) as u32 ^ self.last)].push(e);
             }
             items.clear();
             self.buckets[i] = items;
         }
-        self.buckets[0].pop()
+        self.buckets[0]
+            .pop()
+            .map(|e| (f32::from_bits((e >> 32) as u32), e as u32))
     }
 }
 
 /// Multi-source Dijkstra over the edges of a CSR adjacency (lengths `w` from
 /// [`edge_lengths`]): the seed index owning each vertex.
-fn regions(start: &[u32], adj: &[u32], w: &[f64], seeds: &[u32]) -> Vec<u32> {
+fn regions(start: &[u32], adj: &[u32], w: &[f32], seeds: &[u32]) -> Vec<u32> {
     let n = start.len() - 1;
-    let mut dist = vec![f64::INFINITY; n];
+    let mut dist = vec![f32::INFINITY; n];
     let mut owner = vec![NONE; n];
     let mut done = vec![false; n];
     let mut heap = RadixHeap::new();
     for (i, &s) in seeds.iter().enumerate() {
         dist[s as usize] = 0.0;
         owner[s as usize] = i as u32;
-        heap.push(0, s);
+        heap.push(0.0, s);
     }
-    while let Some((bits, v)) = heap.pop() {
+    while let Some((d, v)) = heap.pop() {
         let v = v as usize;
-        let d = f64::from_bits(bits);
         if done[v] || d > dist[v] {
             continue;
         }
@@ -305,7 +316,7 @@ fn regions(start: &[u32], adj: &[u32], w: &[f64], seeds: &[u32]) -> Vec<u32> {
             if nd < dist[u] {
                 dist[u] = nd;
                 owner[u] = owner[v];
-                heap.push(nd.to_bits(), u as u32);
+                heap.push(nd, u as u32);
             }
         }
     }
@@ -332,14 +343,14 @@ fn one_run(ring: &[u32], owner: &[u32], l: u32) -> bool {
 /// it is a simple point; a vertex that no region may take waits until its ring changes, and
 /// vertices still unassigned at the end become new seeds (appended to `seeds`, in vertex
 /// order). Returns the owner of every fine vertex.
-fn disk_regions(top: &FineTopology, w: &[f64], seeds: &mut Vec<u32>) -> Vec<u32> {
+fn disk_regions(top: &FineTopology, w: &[f32], seeds: &mut Vec<u32>) -> Vec<u32> {
     let n = top.vertex_count();
-    let mut dist = vec![f64::INFINITY; n];
+    let mut dist = vec![f32::INFINITY; n];
     let mut owner = vec![NONE; n];
     let mut blocked = vec![false; n];
     let mut heap = RadixHeap::new();
     let relax =
-        |v: usize, owner: &[u32], dist: &mut [f64], blocked: &[bool], heap: &mut RadixHeap| {
+        |v: usize, owner: &[u32], dist: &mut [f32], blocked: &[bool], heap: &mut RadixHeap| {
             let r = top.range(v);
             let dv = dist[v];
             for (&u, &len) in top.adj[r.clone()].iter().zip(&w[r]) {
@@ -350,9 +361,9 @@ fn disk_regions(top: &FineTopology, w: &[f64], seeds: &mut Vec<u32>) -> Vec<u32>
                 let nd = dv + len;
                 if nd < dist[u] {
                     dist[u] = nd;
-                    heap.push(nd.to_bits(), u as u32);
+                    heap.push(nd, u as u32);
                 } else if blocked[u] {
-                    heap.push(nd.to_bits(), u as u32);
+                    heap.push(nd, u as u32);
                 }
             }
         };
@@ -365,9 +376,8 @@ fn disk_regions(top: &FineTopology, w: &[f64], seeds: &mut Vec<u32>) -> Vec<u32>
     }
     let mut cursor = 0usize;
     loop {
-        while let Some((bits, v)) = heap.pop() {
+        while let Some((d, v)) = heap.pop() {
             let v = v as usize;
-            let d = f64::from_bits(bits);
             if owner[v] != NONE || (!blocked[v] && d > dist[v]) {
                 continue;
             }
@@ -376,7 +386,7 @@ fn disk_regions(top: &FineTopology, w: &[f64], seeds: &mut Vec<u32>) -> Vec<u32>
             let lens = &w[r];
             // the nearest assigned neighbour's region, then (rarely) the nearest other
             // region for which v is simple
-            let mut choice: Option<(f64, u32)> = None;
+            let mut choice: Option<(f32, u32)> = None;
             for (&u, &len) in ring.iter().zip(lens) {
                 let l = owner[u as usize];
                 if l != NONE {
@@ -419,7 +429,7 @@ fn disk_regions(top: &FineTopology, w: &[f64], seeds: &mut Vec<u32>) -> Vec<u32>
         }
         owner[cursor] = seeds.len() as u32;
         seeds.push(cursor as u32);
-        dist[cursor] = f64::from_bits(heap.last);
+        dist[cursor] = heap.last();
         relax(cursor, &owner, &mut dist, &blocked, &mut heap);
     }
     owner
@@ -908,19 +918,20 @@ mod tests {
             x = x
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
-            let k = (x >> 40) as f64 * 1e-3;
-            keys.push(k.to_bits());
-            h.push(k.to_bits(), i);
+            let k = (x >> 44) as f32 * 1e-3;
+            keys.push(k);
+            h.push(k, i);
         }
-        keys.sort_unstable();
+        keys.sort_unstable_by(f32::total_cmp);
         let mut got = Vec::new();
         while let Some((k, _)) = h.pop() {
             got.push(k);
             if got.len() == 250 {
                 // pushes at or above the last key popped are allowed
                 h.push(k, 9999);
-                keys.push(k);
-                keys.sort_unstable();
+                h.push(k * 1.5, 9998);
+                keys.extend([k, k * 1.5]);
+                keys.sort_unstable_by(f32::total_cmp);
             }
         }
         assert_eq!(got, keys);
