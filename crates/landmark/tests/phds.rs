@@ -304,7 +304,10 @@ fn position_blocks_are_invariant_to_rigid_motion_and_scale() {
         }
     }
     assert!(spread > 0.1, "the blocks carry information ({spread})");
-    assert!(worst < 1e-4, "rigid motion + scale changed the features by {worst}");
+    assert!(
+        worst < 1e-4,
+        "rigid motion + scale changed the features by {worst}"
+    );
     // Columns: segment (front, left, up), torso (front, left, up). The toy body is built with
     // +y as the subject's left, so left-side vertices have a positive torso "left" coordinate.
     let left_side: Vec<usize> = (0..mesh.vertex_count())
@@ -312,5 +315,8 @@ fn position_blocks_are_invariant_to_rigid_motion_and_scale() {
         .collect();
     let mean_left: f32 =
         left_side.iter().map(|&v| a.matrix.row(v)[4]).sum::<f32>() / left_side.len() as f32;
-    assert!(mean_left > 0.05, "left limbs lie to the subject's left ({mean_left})");
+    assert!(
+        mean_left > 0.05,
+        "left limbs lie to the subject's left ({mean_left})"
+    );
 }

@@ -7,7 +7,7 @@ use bodymark_mesh::{DVec3, Mesh};
 pub const PAPER_CONES: [f64; 5] = [40.0, 50.0, 60.0, 70.0, 80.0];
 
 /// Azimuths per ring of rays.
-const AZIMUTHS: usize = 6;
+const AZIMUTHS: usize = 3;
 
 /// The shape diameter of every vertex for each cone (full apex angle, degrees): the median
 /// length of the rays cast inwards (against the outward normal) within the cone, in mesh units;
@@ -15,8 +15,8 @@ const AZIMUTHS: usize = 6;
 ///
 /// Implements Shapira, Shamir & Cohen-Or 2008, "Consistent mesh partitioning and skeletonisation
 /// using the shape diameter function", §3: rays in a cone around the inward normal, robust
-/// average of their lengths. Deviations: one central ray plus one ring of six rays at half the
-/// apex angle of each cone (rings are shared: the cone of angle `θ` uses the rings of every
+/// average of their lengths. Deviations: one central ray plus one ring of rays at half the
+/// apex angle of each cone — three rays per ring, the rings rotated against each other by half a step (rings are shared: the cone of angle `θ` uses the rings of every
 /// cone up to `θ`), and the median instead of the paper's outlier-trimmed weighted mean.
 pub fn shape_diameter(mesh: &Mesh, normals: &[DVec3], cones_deg: &[f64]) -> Vec<Vec<f64>> {
     use rayon::prelude::*;
