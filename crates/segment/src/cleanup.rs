@@ -203,6 +203,56 @@ pub fn check(mesh: &Mesh, graph: &MeshGraph, labels: &[i32]) -> Vec<Warning> {
     w
 }
 
+/// Handles (genus) of a connected, closed, manifold working mesh: `g = (2 − χ) / 2` with the
+/// Euler characteristic `χ = V − E + F` (Euler–Poincaré formula). A body (its holes capped) is
+/// a sphere, `g = 0`; every place where two limbs, or a limb and the torso, are fused into one
+/// surface adds a handle. `None` when the mesh is open or not manifold (then `χ` does not tell
+/// handles from holes and pinches).
+pub fn handles(mesh: &Mesh) -> Option<usize> {
+    let t = bodymark_mesh::topology::Topology::new(mesh);
+    if !t.is_closed()
+        || !t.non_manifold_edges().is_empty()
+        || !t.non_manifold_vertices().is_empty()
+        || t.components().len() != 1
+    {
+        return None;
+    }
+    Some(((2 - t.euler_characteristic()).max(0) / 2) as usize)
+}
+
+/// Pairs of `parts14` segments (names, `a–b`) that share at least `min_edges` mesh edges
+/// although they are not neighbours on a body: a left limb touching a right one, a hand or a
+/// forearm touching the torso, … (`labels` are `parts14` per vertex).
+pub fn implausible_contacts14(mesh: &Mesh, labels: &[i32], min_edges: usize) -> Vec<String> {
+    use bodymark_data::catalog::{parts14_to_parts8, PARTS14};
+    let side = |l: usize| if l < 2 { 2 } else { (l - 2) % 2 };
+    let neighbours = |a: usize, b: usize| {
+        let (pa, pb) = (parts14_to_parts8(a), parts14_to_parts8(b));
+        anatomy::adjacent(pa, pb)
+            && (pa <= anatomy::TORSO || pb <= anatomy::TORSO || side(a) == side(b))
+    };
+    let mut count = [[0usize; 14]; 14];
+    for t in &mesh.faces {
+        for k in 0..3 {
+            let (a, b) = (labels[t[k] as usize], labels[t[(k + 1) % 3] as usize]);
+            if a >= 0 && b >= 0 && a != b && (a as usize) < 14 && (b as usize) < 14 {
+                let (a, b) = (a.min(b) as usize, a.max(b) as usize);
+                count[a][b] += 1;
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for a in 0..14 {
+        for b in a + 1..14 {
+            // Every interior edge is seen from its two faces.
+            if count[a][b] >= 2 * min_edges && !neighbours(a, b) {
+                out.push(format!("{}–{}", PARTS14[a], PARTS14[b]));
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

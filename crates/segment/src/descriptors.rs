@@ -51,7 +51,11 @@ pub fn eigenpairs(mesh: &Mesh, k: usize, strict: bool) -> Result<EigenPairs> {
             );
             let mut lb = LaplaceBeltrami::robust(mesh)
                 .map_err(|e| Error::spectral("Laplacian of the working mesh", e))?
-                .with_options(loose);
+                .with_options(EigenOptions {
+                    tolerance: 1e-10,
+                    residual_tolerance: 1e-2,
+                    ..loose
+                });
             lb.ensure_eigenpairs(k)
                 .map_err(|e| Error::spectral("eigenpairs of the working mesh", e))?;
             Ok(lb.cached().expect("computed").clone())

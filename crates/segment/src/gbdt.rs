@@ -600,11 +600,33 @@ impl Gbdt {
     pub fn predict_matrix(&self, x: &[f32]) -> Vec<f32> {
         assert_eq!(x.len() % self.features, 0, "matrix size");
         let k = self.base.len();
-        let n = x.len() / self.features;
+        let d = self.features;
+        let n = x.len() / d;
         let mut out = vec![0.0f32; n * k];
-        out.par_chunks_mut(k)
-            .zip(x.par_chunks(self.features))
-            .for_each(|(o, row)| o.copy_from_slice(&self.predict_proba(row)));
+        // Tree-major over blocks of rows: one tree's nodes stay in cache while it meets every
+        // row of the block (row-major evaluation walks all trees per row and misses the cache
+        // on most nodes); no allocation per row.
+        const BLOCK: usize = 128;
+        let softmax = matches!(self.objective, Objective::Softmax { .. });
+        out.par_chunks_mut(BLOCK * k)
+            .zip(x.par_chunks(BLOCK * d))
+            .for_each(|(o, rows)| {
+                let m = rows.len() / d;
+                for r in 0..m {
+                    o[r * k..(r + 1) * k].copy_from_slice(&self.base);
+                }
+                for (t, tree) in self.trees.iter().enumerate() {
+                    let c = t % k;
+                    for r in 0..m {
+                        o[r * k + c] += tree.eval(&rows[r * d..(r + 1) * d]);
+                    }
+                }
+                if softmax {
+                    for r in 0..m {
+                        softmax_in_place(&mut o[r * k..(r + 1) * k]);
+                    }
+                }
+            });
         out
     }
 }
@@ -645,6 +667,10 @@ mod tests {
         let m = Gbdt::train(&x, 3, &y, None, obj, &p).unwrap();
         let (xt, yt) = data(1000, 2);
         let probs = m.predict_matrix(&xt);
+        // The blocked tree-major evaluation gives exactly the row-by-row result.
+        for (r, row) in xt.chunks(3).enumerate() {
+            assert_eq!(&probs[r * 3..(r + 1) * 3], &m.predict_proba(row)[..]);
+        }
         let correct = probs
             .chunks(3)
             .zip(&yt)

@@ -43,7 +43,8 @@ pub struct SegmentOptions {
     /// Apply the clean-ups (default `true`).
     pub cleanup: bool,
     /// Cap the holes of the working mesh with synthetic vertices and faces before the features
-    /// ([`crate::holes`]; default `false`). The caps are labelled like the rest but never pass
+    /// ([`crate::holes`]; default `false`: on the synthetic test set it changed little, see
+    /// `reports/segment/README.md`). The caps are labelled like the rest but never pass
     /// labels to the input.
     pub fill_holes: bool,
     /// Laplace–Beltrami eigenpairs of the working mesh to hand back in
@@ -440,6 +441,21 @@ impl Segmenter {
             seg_conf *= 0.1;
             frame_conf *= 0.1;
         }
+        // Fused limbs: a body (with its holes capped) is a sphere; handles mean a join.
+        // The input's own topology first (simplification can pinch a thin bridge), else the
+        // working mesh's (closed once its holes are capped).
+        let g = crate::cleanup::handles(input)
+            .or_else(|| crate::cleanup::handles(mesh))
+            .unwrap_or(0);
+        if g > 0 && not_body.is_empty() {
+            let contacts = crate::cleanup::implausible_contacts14(mesh, &al.parts14, 2);
+            warnings.push(Warning::JoinedLimbs {
+                handles: g,
+                contacts,
+            });
+            seg_conf *= 0.85;
+            frame_conf *= 0.7;
+        }
         warnings.extend(structural);
         warnings.extend(al.warnings.iter().cloned());
         // Back to the input.
@@ -484,6 +500,8 @@ impl Segmenter {
                 parts8: working_parts8,
                 probabilities: probs,
                 eigenpairs,
+                synthetic_from: w.filled.first_vertex,
+                synthetic_faces_from: w.filled.first_face,
             },
         })
     }

@@ -328,6 +328,10 @@ pub const SETTINGS: &[(&str, &str)] = &[
         "eigenpairs",
         "Laplace–Beltrami eigenpairs for HKS/WKS (default 40)",
     ),
+    (
+        "fill_holes",
+        "cap the working mesh's holes before the features, 0 or 1 (default 0)",
+    ),
 ];
 
 impl TrainOptions {
@@ -387,6 +391,7 @@ impl TrainOptions {
                 "working_vertices" => o.segment.working_vertices = int(200, 50_000)? as usize,
                 "smoothness" => o.segment.mrf.smoothness = num()?.max(0.0),
                 "eigenpairs" => o.features.eigenpairs = int(8, 300)? as usize,
+                "fill_holes" => o.segment.fill_holes = int(0, 1)? == 1,
                 _ => {
                     return Err(Error::Training(format!(
                         "unknown setting '{k}' for the segment method; known: {}",

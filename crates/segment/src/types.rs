@@ -138,6 +138,15 @@ pub enum Warning {
         /// The `parts8` name of the segment.
         part: String,
     },
+    /// The surface has handles: two body parts are fused into one surface (an arm grown onto
+    /// the torso, legs joined by a bridge, a hand touching the body in the scan).
+    JoinedLimbs {
+        /// Number of handles (genus of the working mesh after its holes were capped).
+        handles: usize,
+        /// `parts14` segments that touch although they are not neighbours on a body
+        /// (`a–b`), where the fusion most likely is; may be empty.
+        contacts: Vec<String>,
+    },
     /// More segments of one label than a body has (after clean-up).
     TooManyComponents {
         /// The `parts8` name.
@@ -202,6 +211,15 @@ impl fmt::Display for Warning {
             Warning::MergedLimbs { part } => write!(
                 f,
                 "two {part} segments were merged into one (limbs touching?); they were split along the geodesic midline"
+            ),
+            Warning::JoinedLimbs { handles, contacts } => write!(
+                f,
+                "the surface has {handles} handle(s): two body parts are joined into one surface{} (limbs fused to each other or to the torso); segments and left/right near the join are doubtful",
+                if contacts.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", contacts.join(", "))
+                }
             ),
             Warning::TooManyComponents { part, count } => write!(
                 f,
@@ -270,6 +288,13 @@ pub struct WorkingSegmentation {
     /// [`crate::SegmentOptions::keep_eigenpairs`] pairs, `None` when that is 0. Put them into
     /// a `LaplaceBeltrami` of the same mesh with `set_eigenpairs`.
     pub eigenpairs: Option<bodymark_spectral::eigen::EigenPairs>,
+    /// Index of the first synthetic vertex: vertices `synthetic_from..` (and faces
+    /// [`WorkingSegmentation::synthetic_faces_from`]`..`) cap the scanner holes of the input
+    /// ([`crate::SegmentOptions::fill_holes`]); they are labelled, but are not on the input
+    /// surface. Equal to the vertex count when nothing was filled.
+    pub synthetic_from: usize,
+    /// Index of the first synthetic (hole-capping) face of [`WorkingSegmentation::mesh`].
+    pub synthetic_faces_from: usize,
 }
 
 /// Everything [`crate::Segmenter::segment`] found.

@@ -1,6 +1,7 @@
-//! Failure detection on damaged synthetic bodies: a body without feet and a body with one foot
-//! turned sideways (feet that disagree) must each give a clear warning and a lower confidence
-//! than the intact body — never a silent answer. (Merged limbs at the label level:
+//! Failure detection on damaged synthetic bodies: a body without feet, a body with one foot
+//! turned sideways (feet that disagree) and a body whose legs are joined by a bridge (merged
+//! limbs) must each give a clear warning and a lower confidence than the intact body — never a
+//! silent answer. (Merged limbs at the label level:
 //! `cleanup::tests::a_thigh_touching_two_shanks_is_split`.)
 //!
 //! Needs the body assets (`BODYMARK_ASSETS`, set by `scripts/test.sh`); skips when they are
@@ -190,4 +191,76 @@ fn kept_eigenpairs_are_the_working_meshs_and_change_nothing() {
         r.timings.iter().filter(|t| t.stage == "eigenpairs").count(),
         1
     );
+}
+
+/// The body with its two shanks joined by a thin triangular tube between their closest
+/// vertices (a scan where the legs touched): one handle.
+fn bridged(s: &SynthSample) -> Mesh {
+    const SHANK_L: i32 = 10;
+    const SHANK_R: i32 = 11;
+    let m = &s.mesh;
+    let on = |l: i32| -> Vec<usize> {
+        (0..m.vertex_count())
+            .filter(|&v| s.parts14[v] == l)
+            .collect()
+    };
+    let (left, right) = (on(SHANK_L), on(SHANK_R));
+    let (mut a, mut b, mut best) = (0, 0, f64::INFINITY);
+    for &i in &left {
+        for &j in &right {
+            let d = (m.positions[i] - m.positions[j]).length_squared();
+            if d < best {
+                (a, b, best) = (i, j, d);
+            }
+        }
+    }
+    let face_at = |v: usize, l: i32| {
+        m.faces
+            .iter()
+            .position(|t| t.contains(&(v as u32)) && t.iter().all(|&w| s.parts14[w as usize] == l))
+            .expect("a face inside the shank")
+    };
+    let (fa, fb) = (face_at(a, SHANK_L), face_at(b, SHANK_R));
+    let (ta, tb) = (m.faces[fa], m.faces[fb]);
+    let mut out = m.clone();
+    out.faces = m
+        .faces
+        .iter()
+        .enumerate()
+        .filter(|(f, _)| *f != fa && *f != fb)
+        .map(|(_, t)| *t)
+        .collect();
+    // Quads between edge a_i → a_{i+1} and b_{-(i+1)} → b_{-i}, oriented like the removed faces.
+    let bi = |i: i64| tb[i.rem_euclid(3) as usize];
+    for i in 0..3i64 {
+        let (a0, a1) = (ta[i as usize], ta[((i + 1) % 3) as usize]);
+        let (b1, b0) = (bi(-(i + 1)), bi(-i));
+        out.faces.push([a0, a1, b1]);
+        out.faces.push([a0, b1, b0]);
+    }
+    out
+}
+
+#[test]
+fn legs_joined_by_a_bridge_are_reported() {
+    let Some(s) = body() else { return };
+    let intact = segment(&s.mesh);
+    assert!(!has(&intact, |w| matches!(w, Warning::JoinedLimbs { .. })));
+    let m = bridged(s);
+    assert_eq!(bodymark_segment::cleanup::handles(&m), Some(1));
+    assert_eq!(bodymark_segment::cleanup::handles(&s.mesh), Some(0));
+    let r = segment(&m);
+    assert!(
+        has(&r, |w| matches!(w, Warning::JoinedLimbs { handles: 1, .. })),
+        "{:?}",
+        r.warnings
+    );
+    assert!(r.confidence.frame < intact.confidence.frame);
+    let text = r
+        .warnings
+        .iter()
+        .map(|w| w.to_string())
+        .collect::<Vec<_>>()
+        .join(" | ");
+    assert!(text.contains("joined"), "{text}");
 }
