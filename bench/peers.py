@@ -233,7 +233,7 @@ PAIRS = [
     ("hks30", "pyfmaps auto_HKS", "30 times, scaled, same eigenpairs"),
     ("wks30", "pyfmaps auto_WKS", "30 energies, scaled"),
     ("curvature10", "libigl principal_curvature", "bodymark: k1, k2 + 8 combinations"),
-    ("sdf5", "pymeshlab SDF", "5 cone angles, 49 rays (pymeshlab: 5 calls)"),
+    ("sdf5", "pymeshlab SDF", "5 cone angles; bodymark 25 rays shared by the cones, pymeshlab 49 rays per call, 5 calls"),
     ("heat_setup", "potpourri3d heat solver", "set-up (factorisations)"),
     ("heat_solve", "potpourri3d compute_distance", "one source, after set-up"),
     ("dijkstra", "scipy csgraph dijkstra", "edge graph, one source"),

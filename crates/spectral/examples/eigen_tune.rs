@@ -67,6 +67,10 @@ fn main() {
                 None
             },
             tolerance: tol,
+            residual_tolerance: std::env::var("RESTOL")
+                .ok()
+                .map(|s| s.parse().unwrap())
+                .unwrap_or(1e-6),
             ..Default::default()
         };
         let mut best = f64::INFINITY;

@@ -57,6 +57,22 @@ impl Default for EigenOptions {
     }
 }
 
+impl EigenOptions {
+    /// Looser settings for spectral descriptors (HKS, SI-HKS, WKS need eigenpairs to about
+    /// `1e-6`, not to machine precision): Ritz tolerance `1e-7` and residual check `1e-5`,
+    /// which saves about one thick restart at k = 100. Everything else as [`Default`].
+    pub fn for_descriptors() -> Self {
+        EigenOptions {
+            tolerance: DESCRIPTOR_TOLERANCE,
+            residual_tolerance: 1e-5,
+            ..Default::default()
+        }
+    }
+}
+
+/// The Ritz tolerance of [`EigenOptions::for_descriptors`].
+pub const DESCRIPTOR_TOLERANCE: f64 = 1e-7;
+
 /// Eigenpairs of `Lφ = λMφ`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EigenPairs {
@@ -441,6 +457,16 @@ impl Rng {
     }
 }
 
+/// `c = basisᵀ w`: the register-tiled [`crate::skinny::at_b`] when single-threaded (faster than
+/// faer's matmul for narrow `w`), faer's parallel matmul otherwise.
+fn gram(c: faer::MatMut<'_, f64>, basis: MatRef<'_, f64>, w: MatRef<'_, f64>, par: Par) {
+    if matches!(par, Par::Seq) {
+        crate::skinny::at_b(basis, w, c);
+    } else {
+        matmul(c, Accum::Replace, basis.transpose(), w, 1.0, par);
+    }
+}
+
 /// Returns the eigenvalues λ (from the Ritz values), the `S`-scaled eigenvectors and stats.
 fn block_lanczos(
     chol: &SparseCholesky,
@@ -542,28 +568,14 @@ fn block_lanczos(
             let basis = q.as_ref().subcols(0, kcur);
             let before: Vec<f64> = (0..b).map(|c| w.col(c).norm_l2()).collect();
             let mut c1 = coef.as_mut().subrows_mut(0, kcur);
-            matmul(
-                c1.rb_mut(),
-                Accum::Replace,
-                basis.transpose(),
-                w.as_ref(),
-                1.0,
-                par,
-            );
+            gram(c1.rb_mut(), basis, w.as_ref(), par);
             matmul(w.as_mut(), Accum::Add, basis, c1.rb(), -1.0, par);
             let again =
                 (0..b).any(|c| w.col(c).norm_l2() < std::f64::consts::FRAC_1_SQRT_2 * before[c]);
             if again {
                 stats.second_passes += 1;
                 let mut c2 = coef2.as_mut().subrows_mut(0, kcur);
-                matmul(
-                    c2.rb_mut(),
-                    Accum::Replace,
-                    basis.transpose(),
-                    w.as_ref(),
-                    1.0,
-                    par,
-                );
+                gram(c2.rb_mut(), basis, w.as_ref(), par);
                 matmul(w.as_mut(), Accum::Add, basis, c2.rb(), -1.0, par);
                 for c in 0..b {
                     for r in 0..kcur {

@@ -40,6 +40,7 @@ pub mod mds;
 pub mod screened_diffusion;
 pub mod sdf;
 pub mod sihks;
+pub mod skinny;
 pub mod sparse;
 pub mod topology;
 pub mod wks;

@@ -14,7 +14,10 @@ pub const PAPER000_CONE_ANGLES: [f64; 5] = [40.0, 50.0, 60.0, 70.0, 80.0];
 pub struct SdfOptions {
     /// Full cone apertures in degrees, each in `(0, 180)`. Default [`PAPER000_CONE_ANGLES`].
     pub cone_angles: Vec<f64>,
-    /// Rays per ring of the sampling pattern (rings every 5°). Default `6`.
+    /// Rays per ring of the sampling pattern (rings every 5°, successive rings staggered).
+    /// Default `3` (25 rays for the 80° cone): on a 2048-vertex body, 6 per ring (49 rays)
+    /// changed the values by 0.4% (median; 3% at the 95th percentile) and not their
+    /// agreement with pymeshlab's SDF (correlation 0.79–0.83 either way), at twice the cost.
     pub rays_per_ring: usize,
     /// Drop rays whose length is more than one standard deviation from the median before
     /// averaging (Shapira et al. 2008, §3). Default `true`.
@@ -25,7 +28,7 @@ impl Default for SdfOptions {
     fn default() -> Self {
         SdfOptions {
             cone_angles: PAPER000_CONE_ANGLES.to_vec(),
-            rays_per_ring: 6,
+            rays_per_ring: 3,
             remove_outliers: true,
         }
     }

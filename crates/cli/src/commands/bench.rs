@@ -249,11 +249,17 @@ fn bench_mesh(
         })
         .0,
     );
-    // The whole 150-d set less PHDS, from the mesh.
+    // The whole 150-d set less PHDS, from the mesh, with the descriptor eigen tolerance
+    // (`EigenOptions::for_descriptors`: Ritz 1e-7, residual check 1e-5).
+    let dopts = EigenOptions::for_descriptors();
+    sec.insert(
+        format!("eigen_k{k}_descriptor_tol"),
+        best(r, || eigs_smallest(&l, &m, k, &dopts)).0,
+    );
     let (t, ok) = best(r, || -> anyhow::Result<usize> {
         let l = laplacian::cotan_laplacian(mesh);
         let m = mass::lumped_mass(mesh);
-        let p = eigs_smallest(&l, &m, k, &opts)?;
+        let p = eigs_smallest(&l, &m, k, &dopts)?;
         let s = p.spectrum();
         let a = hks(s, &HksOptions::default());
         let b = sihks(s, &SihksOptions::default());

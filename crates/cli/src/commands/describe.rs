@@ -79,6 +79,11 @@ pub struct Args {
     #[arg(long, short = 'k', value_name = "N", default_value_t = 100,
           value_parser = clap::value_parser!(u64).range(2..=2000))]
     pub k: u64,
+    /// Ritz tolerance of the eigensolver for hks, sihks, wks and adf (default 1e-10, about
+    /// machine precision). `--eigen-tolerance 1e-7` is the faster descriptor setting of
+    /// `bodymark bench` (eigenpairs then accurate to about 1e-6, residual check 1e-5).
+    #[arg(long, value_name = "TOL", default_value_t = 1e-10)]
+    pub eigen_tolerance: f64,
     /// Columns of hks, sihks, wks (default 30) and gcircle (default 20).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=1000))]
     pub dims: Option<u64>,
@@ -263,7 +268,22 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     let mut lb;
     let spectrum = if args.descriptor.spectral() {
         let k = (args.k as usize).min(n);
-        lb = operator(&mesh, args.robust, &args.input)?;
+        if !(args.eigen_tolerance > 0.0 && args.eigen_tolerance < 1e-2) {
+            bail!(
+                "--eigen-tolerance must be in (0, 0.01), got {}",
+                args.eigen_tolerance
+            );
+        }
+        let base = operator(&mesh, args.robust, &args.input)?;
+        let defaults = bodymark_spectral::eigen::EigenOptions::default();
+        let options = bodymark_spectral::eigen::EigenOptions {
+            tolerance: args.eigen_tolerance,
+            residual_tolerance: defaults
+                .residual_tolerance
+                .max(100.0 * args.eigen_tolerance),
+            ..base.options
+        };
+        lb = base.with_options(options);
         Some(lb.eigenpairs(k).with_context(|| {
             format!(
                 "{}: cannot compute {k} Laplace–Beltrami eigenpairs",
