@@ -98,11 +98,14 @@ fn synth_writes_a_reproducible_dataset() {
             && s0["phenotype"]["gender"].is_number()
     );
     let mesh = bodymark_mesh::io::read(&a.join("000001.ply")).unwrap();
+    // about K: a few split vertices may come on top (closed 2-manifold resampling)
     assert!(
-        (500..=600).contains(&mesh.vertex_count()),
+        mesh.vertex_count().abs_diff(600) <= 600 / 25,
         "{}",
         mesh.vertex_count()
     );
+    let t = bodymark_mesh::topology::Topology::new(&mesh);
+    assert!(t.is_closed() && t.is_manifold() && t.components().len() == 1);
     let parts: serde_json::Value =
         serde_json::from_slice(&std::fs::read(a.join("000001.parts.json")).unwrap()).unwrap();
     assert_eq!(
