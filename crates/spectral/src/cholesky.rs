@@ -362,6 +362,7 @@ fn solve_kernel<const B: usize>(plan: &SolvePlan, val: &[f64], x: &mut [[f64; B]
             let (s0, w, len) = (nd.start as usize, nd.width as usize, nd.len as usize);
             let nr = w + len;
             let pat = rows.get_unchecked(nd.pat as usize..nd.pat as usize + len);
+            // Dense diagonal block first.
             for j in 0..w {
                 let col = val.get_unchecked(nd.val + j * nr..nd.val + (j + 1) * nr);
                 let d = *col.get_unchecked(j);
@@ -377,13 +378,34 @@ fn solve_kernel<const B: usize>(plan: &SolvePlan, val: &[f64], x: &mut [[f64; B]
                         xi[c] -= l * xj[c];
                     }
                 }
-                let off = col.get_unchecked(w..);
+            }
+            // Then each pattern row once (a dot over the node's columns), which avoids the
+            // read-modify-write chains of column-by-column updates of the same rows.
+            let vals = val.as_ptr().add(nd.val + w);
+            if w == 1 {
+                // One column: scatter with the solved value held in registers.
+                let xj = *xp.add(s0);
                 for q in 0..len {
-                    let l = *off.get_unchecked(q);
+                    let l = *vals.add(q);
                     let xr = &mut *xp.add(*pat.get_unchecked(q) as usize);
                     for c in 0..B {
                         xr[c] -= l * xj[c];
                     }
+                }
+                continue;
+            }
+            for q in 0..len {
+                let mut acc = [0.0f64; B];
+                for j in 0..w {
+                    let l = *vals.add(j * nr + q);
+                    let xj = &*xp.add(s0 + j);
+                    for c in 0..B {
+                        acc[c] += l * xj[c];
+                    }
+                }
+                let xr = &mut *xp.add(*pat.get_unchecked(q) as usize);
+                for c in 0..B {
+                    xr[c] -= acc[c];
                 }
             }
         }
