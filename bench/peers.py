@@ -317,8 +317,11 @@ def targets(bm, results, k):
 
 # Hand-written reading of the figures (update when the code changes).
 NOTES = """
-Notes: the machine is shared with other builds (see the load average above), so ratios move
-between runs by about ±30%. Changes of 2026-12-18 (second session): sparse triangular solves
+Notes: ratios move between runs by about ±30% when the machine is shared with other builds
+(see the load average above). The project's machine changed on 2026-12-18 05:30 UTC from a
+2-core Intel Xeon @ 2.00 GHz to a 2-core AMD EPYC: the last run on the loaded Xeon gave
+eigen_k100 at 7k 1.5× scipy and descriptors108 0.33 s; the first on the idle EPYC, 2.1× and
+0.24 s. Changes of 2026-12-18 (second session): sparse triangular solves
 are bodymark's own (row-interleaved blocks of up to 16 right-hand sides on faer's factor; about
 2–3× faster than faer's solve per vector at block 8, 1.3–1.8× for one vector), the global
 Gram–Schmidt product `QᵀW` is a register-tiled AVX2 loop (about 1.4–1.7× faer's matmul at
@@ -327,8 +330,8 @@ pymeshlab (correlation 0.79–0.83 on the 2048-vertex body either way). The desc
 computes its eigenpairs with `EigenOptions::for_descriptors` (Ritz tolerance 1e-7, residual
 check 1e-5: eigenpairs to about 1e-6, which HKS/SI-HKS/WKS need), shown alone as
 eigen_k100_descriptor_tol; the eigen_k100 row and its scipy ratio keep the default 1e-10,
-comparable to scipy's tol=0. Still missing: the 3× eigensolver target (the re-orthogonalisation
-is still about 60% of the time) and 0.3 s for the 108-column set.
+comparable to scipy's tol=0. Still missing: the 3× eigensolver target (2.1× at 7k, 1.4× at
+2k; the re-orthogonalisation is still about 60% of the time).
 """
 
 
