@@ -12,7 +12,10 @@
 //! acceptance figures per condition, then every failing body.
 //!
 //! `SEGMENT_FILL_HOLES=1` (or `0`) overrides `SegmentOptions::fill_holes` for `train` and
-//! `eval`.
+//! `eval`. `SEGMENT_UP_DIAG=1` adds to `eval` the up-axis diagnostic (signed error along the
+//! estimated front and left, blends of the bone and torso axes, bias-corrected counts; the
+//! bodies still over 5° go to stderr), which calibrated `frame.rs`'s `UP_TORSO_WEIGHT` and
+//! `UP_FORWARD_TILT_DEG`.
 use bodymark_mesh::{DMat3, DQuat, DVec3, Mesh};
 use bodymark_segment::eval::{area_accuracy, left_right};
 use bodymark_segment::{train_meshes, LabelledMesh, Segmenter, TrainOptions};
@@ -87,6 +90,86 @@ struct Row {
     secs: f64,
     conf: (f64, f64),
     warnings: Vec<String>,
+    /// Up-axis diagnostic: (true up, final estimate, bone P1 → P0, front, left), mesh coordinates.
+    axes: Option<(DVec3, DVec3, DVec3, DVec3, DVec3)>,
+}
+
+/// `SEGMENT_UP_DIAG=1`: the signed up error of each estimator along front and left, and the
+/// share of bodies within 5° for blends of the bone and torso axes with a mean-bias correction.
+fn up_diagnostic(res: &[Row]) {
+    let rows: Vec<_> = res
+        .iter()
+        .filter_map(|r| r.axes.map(|a| (r.holes, a)))
+        .collect();
+    let named: Vec<&Row> = res.iter().filter(|r| r.axes.is_some()).collect();
+    let est = |w: f64, a: &(DVec3, DVec3, DVec3, DVec3, DVec3)| -> DVec3 {
+        let (_, fin, bone, _, _) = *a;
+        // final = normalize(pca + bone) → pca = final·2cos(angle) − bone.
+        let c = fin.dot(bone).clamp(-1.0, 1.0);
+        let pca = (fin * 2.0 * c - bone).normalize();
+        (pca * w + bone * (1.0 - w)).normalize()
+    };
+    println!();
+    println!(
+        "up diagnostic ({} bodies): w = weight of the torso axis (0.5 = current)",
+        rows.len()
+    );
+    println!();
+    println!("| w | bias front° | bias left° | sd front° | sd left° | ≤5° | ≤5° corrected | median corrected |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for w in [0.0, 0.25, 0.5, 0.75, 1.0] {
+        let d: Vec<(f64, f64)> = rows
+            .iter()
+            .map(|(_, a)| {
+                let e = est(w, a);
+                let t = a.0;
+                let dd = t - e;
+                (dd.dot(a.3).to_degrees(), dd.dot(a.4).to_degrees())
+            })
+            .collect();
+        let n = d.len() as f64;
+        let (mf, ml) = (
+            d.iter().map(|x| x.0).sum::<f64>() / n,
+            d.iter().map(|x| x.1).sum::<f64>() / n,
+        );
+        let sf = (d.iter().map(|x| (x.0 - mf).powi(2)).sum::<f64>() / n).sqrt();
+        let sl = (d.iter().map(|x| (x.1 - ml).powi(2)).sum::<f64>() / n).sqrt();
+        let ang = |e: DVec3, t: DVec3| e.dot(t).clamp(-1.0, 1.0).acos().to_degrees();
+        let ok = rows
+            .iter()
+            .filter(|(_, a)| ang(est(w, a), a.0) <= 5.0)
+            .count();
+        let corr: Vec<f64> = rows
+            .iter()
+            .map(|(_, a)| {
+                let e = est(w, a);
+                let e2 = (e + a.3 * mf.to_radians() + a.4 * ml.to_radians()).normalize();
+                ang(e2, a.0)
+            })
+            .collect();
+        let okc = corr.iter().filter(|x| **x <= 5.0).count();
+        if w == 0.25 {
+            for ((r, c), dd) in named.iter().zip(&corr).zip(&d) {
+                if *c > 5.0 {
+                    eprintln!(
+                        "up> 5: #{} {} {} v{}: corrected {c:.1}°, dev front {:.1}° left {:.1}°",
+                        r.index,
+                        r.family,
+                        if r.holes { "holes" } else { "closed" },
+                        r.vertices,
+                        dd.0 - mf,
+                        dd.1 - ml
+                    );
+                }
+            }
+        }
+        println!(
+            "| {w} | {mf:.2} | {ml:.2} | {sf:.2} | {sl:.2} | {:.1}% | {:.1}% | {:.2}° |",
+            100.0 * ok as f64 / n,
+            100.0 * okc as f64 / n,
+            median(corr)
+        );
+    }
 }
 
 /// The true body frame of a synthetic body from its skeleton, in the spirit of paper 000
@@ -228,6 +311,16 @@ fn main() {
                         secs,
                         conf: (out.confidence.segmentation, out.confidence.frame),
                         warnings: out.warnings.iter().map(|w| w.to_string()).collect(),
+                        axes: match (out.skeleton.joint("chest"), out.skeleton.joint("waist")) {
+                            (Some(c), Some(w)) if (c - w).length() > 0.0 => Some((
+                                *r * tu,
+                                out.frame.up,
+                                (c - w).normalize(),
+                                out.frame.front,
+                                out.frame.left,
+                            )),
+                            _ => None,
+                        },
                     }
                 })
                 .collect();
@@ -298,6 +391,9 @@ fn main() {
                 res.iter().filter(|r| bad(r)).count(),
                 res.iter().filter(|r| bad(r) && (lo(r) || !r.warnings.is_empty())).count()
             );
+            if std::env::var("SEGMENT_UP_DIAG").is_ok_and(|v| v == "1") {
+                up_diagnostic(&res);
+            }
             println!();
             println!("failures (accuracy < 95%, L/R wrong, up > 5° or front > 10°):");
             println!();

@@ -5,8 +5,9 @@
 //! the thigh's direction, then the thigh onto `−up`, each by the smallest rotation, carrying the
 //! foot bone (ankle → foot tip) along — and the straightened foot, made orthogonal to `up`,
 //! points forward. The two feet are averaged, then averaged with the front of the hip axis
-//! (`(hip_a − hip_b) × up`, signed by the feet), and `left = up × front`. `up` itself is the
-//! mean of the bone direction and the major axis of the torso surface.
+//! (`(hip_a − hip_b) × up`, signed by the feet), and `left = up × front`. `up` itself is a
+//! blend of the bone direction (¾) and the major axis of the torso surface (¼), tilted forward
+//! by the calibrated offset between boundary centres and joint centres once the front is known.
 //!
 //! Each symmetric segment then takes the side of the **chain** it belongs to, decided by where
 //! the chain attaches to the torso (the shoulder or hip point projected on `left`), not by
@@ -43,6 +44,16 @@ pub struct Alignment {
     /// Angle between the two straightened feet (degrees), when both were found.
     pub feet_angle: Option<f64>,
 }
+
+/// Weight of the torso surface's major axis against the bone `P1 → P0` in the up direction
+/// (0.25; chosen on 200 calibration bodies of seed 5001, `SEGMENT_UP_DIAG=1` in the segment
+/// crate's `experiment` example, and checked on the unseen seed 9001: reports/segment).
+const UP_TORSO_WEIGHT: f64 = 0.25;
+
+/// Forward tilt of the estimated up (degrees): the mean angle, along the body's front, from the
+/// boundary-centre up to the hip-joint → shoulder-joint line on the seed-5001 calibration bodies
+/// (2.55°; 2.58° on seed 9001), so that the frame follows the joint-centre definition.
+const UP_FORWARD_TILT_DEG: f64 = 2.5;
 
 /// The forward direction of one straightened leg (Luo & Feng's standard-pose rotation), or
 /// `None` when the leg lacks a knee, ankle or foot tip, or its foot bone leaves the shank at
@@ -94,7 +105,7 @@ pub fn align(
     // than on four boundary centres (measured on unseen synthetic bodies: more bodies within
     // 5°, reports/segment).
     let up = torso_axis(mesh, labels8, up)
-        .and_then(|a| (a + up).try_normalize())
+        .and_then(|a| (a * UP_TORSO_WEIGHT + up * (1.0 - UP_TORSO_WEIGHT)).try_normalize())
         .unwrap_or(up);
     // Front from the feet.
     let fwd: Vec<DVec3> = sk
@@ -147,6 +158,14 @@ pub fn align(
     let frame = BodyFrame::from_up_front(up, front, origin).unwrap_or_else(|| {
         BodyFrame::from_up_front(up, up.any_orthonormal_vector(), origin).expect("orthogonal")
     });
+    // The boundary centres sit behind the joint centres' line: tilt up forward by the offset
+    // measured on calibration bodies, but only when a foot or the hips give the front.
+    let frame = if !fwd.is_empty() || hips_front.is_some() {
+        let tilted = (frame.up + frame.front * UP_FORWARD_TILT_DEG.to_radians().tan()).normalize();
+        BodyFrame::from_up_front(tilted, frame.front, origin).unwrap_or(frame)
+    } else {
+        frame
+    };
     // Sides of the chains.
     let side_of = |chains: &[Chain], axis_point: Option<DVec3>| -> Vec<bool> {
         let s: Vec<f64> = chains
