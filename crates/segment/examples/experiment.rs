@@ -12,7 +12,8 @@
 //! acceptance figures per condition, then every failing body.
 //!
 //! `SEGMENT_FILL_HOLES=1` (or `0`) overrides `SegmentOptions::fill_holes` for `train` and
-//! `eval`. `SEGMENT_UP_DIAG=1` adds to `eval` the up-axis diagnostic (signed error along the
+//! `eval`. `SEGMENT_HOLE_EVERY=N` (default 3) gives every N-th training body scanner holes.
+//! `SEGMENT_UP_DIAG=1` adds to `eval` the up-axis diagnostic (signed error along the
 //! estimated front and left, blends of the bone and torso axes, bias-corrected counts; the
 //! bodies still over 5° go to stderr), which calibrated `frame.rs`'s `UP_TORSO_WEIGHT` and
 //! `UP_FORWARD_TILT_DEG`.
@@ -230,7 +231,11 @@ fn main() {
     match cmd {
         "train" => {
             let t = Instant::now();
-            let samples = make(&gens, &gens_h, seed, n, 3);
+            let hole_every = std::env::var("SEGMENT_HOLE_EVERY")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(3);
+            let samples = make(&gens, &gens_h, seed, n, hole_every);
             eprintln!("generated {n} in {:.1}s", t.elapsed().as_secs_f64());
             let lm: Vec<LabelledMesh> = samples
                 .into_iter()

@@ -20,8 +20,8 @@ trap 'rm -rf "$WORK"' EXIT
 seed=101
 data=()
 for k in 1200 2500 5000 9000 15000; do
-    "$BODYMARK" --quiet synth --count 16 --seed "$seed" --vertices "$k" --augment rotate --out "$WORK/v$k"
-    "$BODYMARK" --quiet synth --count 8 --seed $((seed + 1)) --vertices "$k" --augment rotate,holes --out "$WORK/v$k-holes"
+    "$BODYMARK" --quiet synth --count 24 --seed "$seed" --vertices "$k" --augment rotate --out "$WORK/v$k"
+    "$BODYMARK" --quiet synth --count 24 --seed $((seed + 1)) --vertices "$k" --augment rotate,holes --out "$WORK/v$k-holes"
     data+=(--data "$WORK/v$k" --data "$WORK/v$k-holes")
     seed=$((seed + 2))
 done

@@ -1,15 +1,14 @@
 #!/usr/bin/env python3
-"""Make the reduced data sets of the experiments: symlinks to the first N bodies of a
-`bodymark synth` directory plus a dataset.json restricted to them.
+"""Make the data sets of the experiments: symlinks to the first N bodies of a `bodymark synth`
+directory plus a dataset.json restricted to them.
 
-    python3 reports/phds/experiments/subsets.py   # scratch/exp/train60, scratch/exp/test20
+    python3 reports/phds/experiments/subsets.py   # scratch/exp/train120 (first 120 of train300)
 """
 import json
 import os
 
 for src, dst, n in [
-    ("scratch/data/train", "scratch/exp/train60", 60),
-    ("scratch/data/test", "scratch/exp/test20", 20),
+    ("scratch/data/train300", "scratch/exp/train120", 120),
 ]:
     os.makedirs(dst, exist_ok=True)
     d = json.load(open(f"{src}/dataset.json"))
