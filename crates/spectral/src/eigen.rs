@@ -514,9 +514,13 @@ fn block_lanczos(
     let mut w = Mat::<f64>::zeros(n, b);
     let mut coef = Mat::<f64>::zeros(cap, b);
     let mut coef2 = Mat::<f64>::zeros(cap, b);
+    // Next basis size at which Rayleigh–Ritz checks convergence (m, or earlier when the
+    // observed convergence rate predicts that fewer blocks suffice), and the previous check.
+    let mut check_at = m;
+    let mut last_check: Option<(usize, f64)> = None;
     loop {
-        // Expand: process blocks until the basis holds m processed columns.
-        while p < m {
+        // Expand: process blocks until the basis holds `check_at` processed columns.
+        while p < check_at {
             let kcur = p + b; // columns in the basis, the last block unprocessed
                               // W = S A⁻¹ S Q_last.
             let clock = std::time::Instant::now();
@@ -677,6 +681,24 @@ fn block_lanczos(
             stats.seconds_rayleigh_ritz += clock.elapsed().as_secs_f64();
             return Ok((values, x, stats));
         }
+        // Predict the operator applications still needed from the geometric convergence of
+        // the worst wanted residual since the previous check (thick restarts keep the rate).
+        let applications = stats.operator_applications;
+        let predicted = match last_check {
+            Some((a0, w0)) if worst < w0 && applications > a0 && worst > 0.0 => {
+                let rate = (worst / w0).ln() / (applications - a0) as f64;
+                Some(((options.tolerance / worst).ln() / rate).ceil().max(1.0) as usize)
+            }
+            _ => None,
+        };
+        last_check = Some((applications, worst));
+        let blocks_needed = predicted.map(|a| a.div_ceil(b));
+        if p < m {
+            // An early check failed: continue the same cycle.
+            check_at = blocks_needed.map_or(m, |nb| (p + nb * b).min(m));
+            stats.seconds_rayleigh_ritz += clock.elapsed().as_secs_f64();
+            continue;
+        }
         if stats.restarts >= options.max_restarts {
             return Err(Error::NotConverged {
                 converged,
@@ -730,6 +752,7 @@ fn block_lanczos(
         }
         p = keep;
         lo = 0;
+        check_at = blocks_needed.map_or(m, |nb| (p + nb * b).min(m));
         stats.seconds_rayleigh_ritz += clock.elapsed().as_secs_f64();
     }
 }
