@@ -199,7 +199,8 @@ impl EigenPairs {
 /// operator $C = S(L - \sigma M)^{-1}S$, $S = M^{1/2}$, whose eigenvalues are
 /// $\theta = 1/(\lambda - \sigma)$: full re-orthogonalisation by classical Gram–Schmidt applied
 /// twice with matrix–matrix products, thick restarts keeping the best Ritz vectors (Wu & Simon
-/// 2000, "Thick-restart Lanczos method for large symmetric eigenvalue problems"), random
+/// 2000, "Thick-restart Lanczos method for large symmetric eigenvalue problems") with locking of
+/// converged Ritz vectors, convergence checks scheduled by the observed convergence rate, random
 /// replacement of rank-deficient block columns, and a final explicit residual check.
 /// Deviations from the papers: the Rayleigh–Ritz step uses the full projected matrix from the
 /// Gram–Schmidt coefficients rather than the block tridiagonal recurrence.
@@ -518,6 +519,9 @@ fn block_lanczos(
     // observed convergence rate predicts that fewer blocks suffice), and the previous check.
     let mut check_at = m;
     let mut last_check: Option<(usize, f64)> = None;
+    // Locked (converged) Ritz vectors: the first `nl` basis columns, with their θ.
+    let mut nl = 0usize;
+    let mut locked_theta: Vec<f64> = Vec::new();
     loop {
         // Expand: process blocks until the basis holds `check_at` processed columns.
         while p < check_at {
@@ -628,52 +632,82 @@ fn block_lanczos(
             p += b;
             stats.seconds_orthogonalize += clock.elapsed().as_secs_f64();
         }
-        // Rayleigh–Ritz on the processed part.
+        // Rayleigh–Ritz on the active (not locked) part of the processed basis.
         let clock = std::time::Instant::now();
-        let hp = h.as_ref().submatrix(0, 0, p, p);
+        let act = p - nl;
+        let hp = h.as_ref().submatrix(nl, nl, act, act);
         let (theta, y) = dense_sym_eigen(hp, par)?;
-        // Residual of Ritz pair i: ‖R · y[p-b..p, i]‖ with R = H[p..p+b, p-b..p].
+        // Residual of Ritz pair i: ‖R · y[p-b..p, i]‖ with R = H[p..p+b, p-b..p] (rows of `y`
+        // are offset by the locked columns).
         let resid = |i: usize| -> f64 {
             let mut acc = 0.0;
             for r in 0..b {
                 let mut v = 0.0;
                 for c in 0..b {
-                    v += h[(p + r, p - b + c)] * y[(p - b + c, i)];
+                    v += h[(p + r, p - b + c)] * y[(p - b + c - nl, i)];
                 }
                 acc += v * v;
             }
             acc.sqrt()
         };
-        // Wanted: the k largest θ (indices p-1, p-2, …).
+        // Wanted: the k largest θ among the locked and the active Ritz values.
+        let mut cand: Vec<(f64, Ritz)> = (0..nl)
+            .map(|j| (locked_theta[j], Ritz::Locked(j)))
+            .chain((0..act).map(|i| (theta[i], Ritz::Active(i))))
+            .collect();
+        cand.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        cand.truncate(k);
         let mut converged = 0;
         let mut worst: f64 = 0.0;
-        for j in 0..k {
-            let i = p - 1 - j;
-            let r = resid(i);
-            let ok = r <= options.tolerance * theta[i].abs();
-            worst = worst.max(r / theta[i].abs());
-            if ok {
-                converged += 1;
+        let mut newly_locked = Vec::new();
+        for &(t, which) in &cand {
+            match which {
+                Ritz::Locked(_) => converged += 1,
+                Ritz::Active(i) => {
+                    let r = resid(i);
+                    worst = worst.max(r / t.abs());
+                    if r <= options.tolerance * t.abs() {
+                        converged += 1;
+                        newly_locked.push(i);
+                    }
+                }
             }
         }
         log::debug!(
-            "block Lanczos: basis {p}, restart {}, {converged}/{k} converged, worst {worst:.2e}",
+            "block Lanczos: basis {p} ({nl} locked), restart {}, {converged}/{k} converged, \
+             worst {worst:.2e}",
             stats.restarts
         );
 
         if converged == k {
-            let mut ysel = Mat::<f64>::zeros(p, k);
-            let mut values = Vec::with_capacity(k);
-            for j in 0..k {
-                let i = p - 1 - j;
+            let sel: Vec<usize> = cand
+                .iter()
+                .filter_map(|&(_, w)| match w {
+                    Ritz::Active(i) => Some(i),
+                    Ritz::Locked(_) => None,
+                })
+                .collect();
+            let mut ysel = Mat::<f64>::zeros(act, sel.len());
+            for (j, &i) in sel.iter().enumerate() {
                 ysel.col_mut(j).copy_from(y.col(i));
-                values.push(shift + 1.0 / theta[i]);
             }
             let mut x = Mat::<f64>::zeros(n, k);
+            let mut values = Vec::with_capacity(k);
+            let mut col = 0;
+            for &(t, w) in &cand {
+                if let Ritz::Locked(j) = w {
+                    x.col_mut(col).copy_from(q.col(j));
+                    values.push(shift + 1.0 / t);
+                    col += 1;
+                }
+            }
+            for &i in &sel {
+                values.push(shift + 1.0 / theta[i]);
+            }
             matmul(
-                x.as_mut(),
+                x.as_mut().subcols_mut(col, sel.len()),
                 Accum::Replace,
-                q.as_ref().subcols(0, p),
+                q.as_ref().subcols(nl, act),
                 ysel.as_ref(),
                 1.0,
                 par,
@@ -707,54 +741,83 @@ fn block_lanczos(
                 worst_residual: worst,
             });
         }
-        // Thick restart: keep the best `keep` Ritz vectors and the unprocessed block.
+        // Thick restart: keep the best `keep` Ritz vectors and the unprocessed block. Converged
+        // wanted Ritz vectors are locked: they stay in the basis (and in the re-orthogonalisation)
+        // but leave the Rayleigh–Ritz problem and the restart products, their tiny couplings to
+        // new blocks dropped (deflation as in Wu & Simon 2000, §4; Stathopoulos, Saad & Wu 1998).
         stats.restarts += 1;
         // Keeping 40% of the spare Ritz vectors balanced restart cost and convergence best in
         // measurements on body meshes (k = 100).
         let keep = (k + 2 * (m - k) / 5).min(p - b).max(k);
-        let mut ykeep = Mat::<f64>::zeros(p, keep);
-        let mut tkeep = Vec::with_capacity(keep);
-        for j in 0..keep {
-            let i = p - 1 - j;
-            ykeep.col_mut(j).copy_from(y.col(i));
-            tkeep.push(theta[i]);
+        let active_wanted = cand
+            .iter()
+            .filter(|c| matches!(c.1, Ritz::Active(_)))
+            .count();
+        let kact = keep.saturating_sub(nl).max(active_wanted).min(act - b);
+        // Kept Ritz vectors: the newly locked first, then the others by decreasing θ.
+        let mut chosen = newly_locked.clone();
+        for i in (0..act).rev() {
+            if chosen.len() == kact {
+                break;
+            }
+            if !newly_locked.contains(&i) {
+                chosen.push(i);
+            }
         }
-        let mut newq = Mat::<f64>::zeros(n, keep);
+        let kact = chosen.len();
+        let mut ykeep = Mat::<f64>::zeros(act, kact);
+        for (j, &i) in chosen.iter().enumerate() {
+            ykeep.col_mut(j).copy_from(y.col(i));
+        }
+        let mut newq = Mat::<f64>::zeros(n, kact);
         matmul(
             newq.as_mut(),
             Accum::Replace,
-            q.as_ref().subcols(0, p),
+            q.as_ref().subcols(nl, act),
             ykeep.as_ref(),
             1.0,
             par,
         );
         // Coupling of the kept vectors to the unprocessed block: G = R · Y_keep[last block].
-        let mut g = Mat::<f64>::zeros(b, keep);
-        for j in 0..keep {
+        let mut g = Mat::<f64>::zeros(b, kact);
+        for j in newly_locked.len()..kact {
             for r in 0..b {
                 let mut v = 0.0;
                 for c in 0..b {
-                    v += h[(p + r, p - b + c)] * ykeep[(p - b + c, j)];
+                    v += h[(p + r, p - b + c)] * ykeep[(p - b + c - nl, j)];
                 }
                 g[(r, j)] = v;
             }
         }
         let tail = q.as_ref().subcols(p, b).to_owned();
-        q.as_mut().subcols_mut(0, keep).copy_from(&newq);
-        q.as_mut().subcols_mut(keep, b).copy_from(&tail);
+        q.as_mut().subcols_mut(nl, kact).copy_from(&newq);
+        q.as_mut().subcols_mut(nl + kact, b).copy_from(&tail);
         h.fill(0.0);
-        for j in 0..keep {
-            h[(j, j)] = tkeep[j];
+        let keep = nl + kact;
+        for (j, &i) in chosen.iter().enumerate() {
+            let col = nl + j;
+            h[(col, col)] = theta[i];
             for r in 0..b {
-                h[(keep + r, j)] = g[(r, j)];
-                h[(j, keep + r)] = g[(r, j)];
+                h[(keep + r, col)] = g[(r, j)];
+                h[(col, keep + r)] = g[(r, j)];
             }
         }
+        for &i in &newly_locked {
+            locked_theta.push(theta[i]);
+        }
+        nl += newly_locked.len();
         p = keep;
-        lo = 0;
+        lo = nl;
         check_at = blocks_needed.map_or(m, |nb| (p + nb * b).min(m));
         stats.seconds_rayleigh_ritz += clock.elapsed().as_secs_f64();
     }
+}
+
+/// A Ritz value of the current basis: a locked column or an active Ritz pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Ritz {
+    Locked(usize),
+    Active(usize),
 }
 
 /// Orthonormalise `w` (already orthogonal to `basis`) into `b` columns. Columns that have lost
