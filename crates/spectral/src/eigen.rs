@@ -468,6 +468,16 @@ fn gram(c: faer::MatMut<'_, f64>, basis: MatRef<'_, f64>, w: MatRef<'_, f64>, pa
     }
 }
 
+/// `w -= basis · c`: the register-tiled [`crate::skinny::sub_a_b`] when single-threaded (about
+/// twice faer's matmul rate for 8-column blocks), faer's parallel matmul otherwise.
+fn sub_product(w: faer::MatMut<'_, f64>, basis: MatRef<'_, f64>, c: MatRef<'_, f64>, par: Par) {
+    if matches!(par, Par::Seq) {
+        crate::skinny::sub_a_b(w, basis, c);
+    } else {
+        matmul(w, Accum::Add, basis, c, -1.0, par);
+    }
+}
+
 /// Returns the eigenvalues λ (from the Ritz values), the `S`-scaled eigenvectors and stats.
 fn block_lanczos(
     chol: &SparseCholesky,
@@ -549,12 +559,10 @@ fn block_lanczos(
             // (1) Local block recurrence: subtract the known couplings of the current block to
             // earlier columns (the previous block, or all kept Ritz vectors after a restart).
             if p > lo {
-                matmul(
+                sub_product(
                     w.as_mut(),
-                    Accum::Add,
                     q.as_ref().subcols(lo, p - lo),
                     h.as_ref().submatrix(lo, p, p - lo, b),
-                    -1.0,
                     par,
                 );
             }
@@ -569,7 +577,7 @@ fn block_lanczos(
                 1.0,
                 par,
             );
-            matmul(w.as_mut(), Accum::Add, qj, diag_blk.as_ref(), -1.0, par);
+            sub_product(w.as_mut(), qj, diag_blk.as_ref(), par);
             // (3) One global classical Gram–Schmidt pass against the whole basis, and a second
             // one only for columns whose norm dropped a lot (Daniel, Gragg, Kaufman & Stewart
             // 1976 criterion, η = 1/√2).
@@ -577,14 +585,14 @@ fn block_lanczos(
             let before: Vec<f64> = (0..b).map(|c| w.col(c).norm_l2()).collect();
             let mut c1 = coef.as_mut().subrows_mut(0, kcur);
             gram(c1.rb_mut(), basis, w.as_ref(), par);
-            matmul(w.as_mut(), Accum::Add, basis, c1.rb(), -1.0, par);
+            sub_product(w.as_mut(), basis, c1.rb(), par);
             let again =
                 (0..b).any(|c| w.col(c).norm_l2() < std::f64::consts::FRAC_1_SQRT_2 * before[c]);
             if again {
                 stats.second_passes += 1;
                 let mut c2 = coef2.as_mut().subrows_mut(0, kcur);
                 gram(c2.rb_mut(), basis, w.as_ref(), par);
-                matmul(w.as_mut(), Accum::Add, basis, c2.rb(), -1.0, par);
+                sub_product(w.as_mut(), basis, c2.rb(), par);
                 for c in 0..b {
                     for r in 0..kcur {
                         coef[(r, c)] += coef2[(r, c)];
