@@ -676,6 +676,8 @@ fn block_lanczos(
                     worst = worst.max(r / t.abs());
                     if r <= options.tolerance * t.abs() {
                         converged += 1;
+                    }
+                    if r <= LOCK_FACTOR * options.tolerance * t.abs() {
                         newly_locked.push(i);
                     }
                 }
@@ -820,6 +822,13 @@ fn block_lanczos(
         stats.seconds_rayleigh_ritz += clock.elapsed().as_secs_f64();
     }
 }
+
+/// Ritz pairs are locked only once their residual is this fraction of the tolerance: a locked
+/// vector is no longer refined, and its explicit residual can exceed its Ritz residual by two to
+/// three orders of magnitude (measured on blob-7k: locking at the tolerance itself gave explicit
+/// residuals of 3.6e-5 at the descriptor tolerance 1e-7, 1e-3 of it the same 1.5e-7 as without
+/// locking).
+const LOCK_FACTOR: f64 = 1e-3;
 
 /// A Ritz value of the current basis: a locked column or an active Ritz pair.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
