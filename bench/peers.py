@@ -330,8 +330,16 @@ pymeshlab (correlation 0.79–0.83 on the 2048-vertex body either way). The desc
 computes its eigenpairs with `EigenOptions::for_descriptors` (Ritz tolerance 1e-7, residual
 check 1e-5: eigenpairs to about 1e-6, which HKS/SI-HKS/WKS need), shown alone as
 eigen_k100_descriptor_tol; the eigen_k100 row and its scipy ratio keep the default 1e-10,
-comparable to scipy's tol=0. Still missing: the 3× eigensolver target (2.1× at 7k, 1.4× at
-2k; the re-orthogonalisation is still about 60% of the time).
+comparable to scipy's tol=0. Later the same day the eigensolver checks convergence when the
+observed rate predicts it (376 instead of 432 operator applications at 7k) and locks converged
+Ritz pairs at restarts (out of the Rayleigh–Ritz problem and the restart products). The 3×
+eigensolver target is close but not met: this run gives the ratio in the table; seven
+interleaved rounds on the idle machine (bodymark `bench` best of 3, then scipy best of 3, same
+mesh, 06:58 UTC) gave bodymark 192–224 ms (median 200 ms), scipy 497–599 ms (median 551 ms),
+ratio median **2.8×** (2.2–3.0×); another full run of this script minutes earlier gave 3.9×
+(scipy 714 ms), so scipy's time alone moves by ±15% between runs on this machine. What is left
+at 7k is mostly the re-orthogonalisation, bound by memory bandwidth (each block streams the
+12 MB basis twice).
 """
 
 
