@@ -197,8 +197,9 @@ impl EigenPairs {
 /// Implements shift-invert block Lanczos (Grimes, Lewis & Simon 1994, "A shifted block Lanczos
 /// algorithm for solving sparse symmetric generalized eigenproblems", §2–3) on the symmetric
 /// operator $C = S(L - \sigma M)^{-1}S$, $S = M^{1/2}$, whose eigenvalues are
-/// $\theta = 1/(\lambda - \sigma)$: full re-orthogonalisation by classical Gram–Schmidt applied
-/// twice with matrix–matrix products, thick restarts keeping the best Ritz vectors (Wu & Simon
+/// $\theta = 1/(\lambda - \sigma)$: full re-orthogonalisation by block classical Gram–Schmidt
+/// with matrix–matrix products and a second pass only for blocks whose norms dropped below
+/// 1/√2 (Daniel, Gragg, Kaufman & Stewart 1976), thick restarts keeping the best Ritz vectors (Wu & Simon
 /// 2000, "Thick-restart Lanczos method for large symmetric eigenvalue problems") with locking of
 /// converged Ritz vectors, convergence checks scheduled by the observed convergence rate, random
 /// replacement of rank-deficient block columns, and a final explicit residual check.
