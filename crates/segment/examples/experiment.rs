@@ -91,28 +91,36 @@ struct Row {
     secs: f64,
     conf: (f64, f64),
     warnings: Vec<String>,
-    /// Up-axis diagnostic: (true up, final estimate, bone P1 → P0, front, left), mesh coordinates.
-    axes: Option<(DVec3, DVec3, DVec3, DVec3, DVec3)>,
+    /// Up-axis diagnostic (mesh coordinates), when the skeleton has a torso bone.
+    axes: Option<UpAxes>,
 }
 
-/// `SEGMENT_UP_DIAG=1`: the signed up error of each estimator along front and left, and the
-/// share of bodies within 5° for blends of the bone and torso axes with a mean-bias correction.
+/// The up-axis candidates of one body and the estimated frame, for `SEGMENT_UP_DIAG=1`.
+#[derive(Debug, Clone, Copy)]
+struct UpAxes {
+    /// The joint-centre up of the synthetic skeleton.
+    truth: DVec3,
+    /// The torso bone `P1 → P0` (waist → chest).
+    bone: DVec3,
+    /// The torso surface's major axis (the bone when there is none).
+    torso: DVec3,
+    /// The estimated front.
+    front: DVec3,
+    /// The estimated left.
+    left: DVec3,
+}
+
+/// `SEGMENT_UP_DIAG=1`: for blends `w·torso + (1 − w)·bone` of the two up candidates (before
+/// the forward tilt), the signed error along the estimated front and left, and the share of
+/// bodies within 5° before and after removing the mean error — the calibration of
+/// `frame.rs`'s `UP_TORSO_WEIGHT` and `UP_FORWARD_TILT_DEG`.
 fn up_diagnostic(res: &[Row]) {
-    let rows: Vec<_> = res
-        .iter()
-        .filter_map(|r| r.axes.map(|a| (r.holes, a)))
-        .collect();
-    let named: Vec<&Row> = res.iter().filter(|r| r.axes.is_some()).collect();
-    let est = |w: f64, a: &(DVec3, DVec3, DVec3, DVec3, DVec3)| -> DVec3 {
-        let (_, fin, bone, _, _) = *a;
-        // final = normalize(pca + bone) → pca = final·2cos(angle) − bone.
-        let c = fin.dot(bone).clamp(-1.0, 1.0);
-        let pca = (fin * 2.0 * c - bone).normalize();
-        (pca * w + bone * (1.0 - w)).normalize()
-    };
+    let rows: Vec<(&Row, UpAxes)> = res.iter().filter_map(|r| r.axes.map(|a| (r, a))).collect();
+    let est = |w: f64, a: &UpAxes| (a.torso * w + a.bone * (1.0 - w)).normalize();
+    let ang = |e: DVec3, t: DVec3| e.dot(t).clamp(-1.0, 1.0).acos().to_degrees();
     println!();
     println!(
-        "up diagnostic ({} bodies): w = weight of the torso axis (0.5 = current)",
+        "up diagnostic ({} bodies): w = weight of the torso axis (current: 0.25, then tilted)",
         rows.len()
     );
     println!();
@@ -122,10 +130,8 @@ fn up_diagnostic(res: &[Row]) {
         let d: Vec<(f64, f64)> = rows
             .iter()
             .map(|(_, a)| {
-                let e = est(w, a);
-                let t = a.0;
-                let dd = t - e;
-                (dd.dot(a.3).to_degrees(), dd.dot(a.4).to_degrees())
+                let dd = a.truth - est(w, a);
+                (dd.dot(a.front).to_degrees(), dd.dot(a.left).to_degrees())
             })
             .collect();
         let n = d.len() as f64;
@@ -135,22 +141,20 @@ fn up_diagnostic(res: &[Row]) {
         );
         let sf = (d.iter().map(|x| (x.0 - mf).powi(2)).sum::<f64>() / n).sqrt();
         let sl = (d.iter().map(|x| (x.1 - ml).powi(2)).sum::<f64>() / n).sqrt();
-        let ang = |e: DVec3, t: DVec3| e.dot(t).clamp(-1.0, 1.0).acos().to_degrees();
         let ok = rows
             .iter()
-            .filter(|(_, a)| ang(est(w, a), a.0) <= 5.0)
+            .filter(|(_, a)| ang(est(w, a), a.truth) <= 5.0)
             .count();
         let corr: Vec<f64> = rows
             .iter()
             .map(|(_, a)| {
-                let e = est(w, a);
-                let e2 = (e + a.3 * mf.to_radians() + a.4 * ml.to_radians()).normalize();
-                ang(e2, a.0)
+                let e = est(w, a) + a.front * mf.to_radians() + a.left * ml.to_radians();
+                ang(e.normalize(), a.truth)
             })
             .collect();
         let okc = corr.iter().filter(|x| **x <= 5.0).count();
         if w == 0.25 {
-            for ((r, c), dd) in named.iter().zip(&corr).zip(&d) {
+            for (((r, _), c), dd) in rows.iter().zip(&corr).zip(&d) {
                 if *c > 5.0 {
                     eprintln!(
                         "up> 5: #{} {} {} v{}: corrected {c:.1}°, dev front {:.1}° left {:.1}°",
@@ -171,25 +175,6 @@ fn up_diagnostic(res: &[Row]) {
             median(corr)
         );
     }
-}
-
-/// The true body frame of a synthetic body from its skeleton, in the spirit of paper 000
-/// §3.2: up from the middle of the hip joints to the middle of the shoulder joints, left along
-/// the hip joints (made orthogonal to up), front = left × up.
-fn torso_frame(s: &SynthSample) -> (DVec3, DVec3) {
-    let j = |n: &str| {
-        s.joints
-            .iter()
-            .find(|(m, _)| m == n)
-            .map(|x| x.1)
-            .unwrap_or_else(|| panic!("joint {n}"))
-    };
-    let hips = (j("upperleg01.L") + j("upperleg01.R")) / 2.0;
-    let shoulders = (j("upperarm01.L") + j("upperarm01.R")) / 2.0;
-    let up = (shoulders - hips).normalize();
-    let left = j("upperleg01.L") - j("upperleg01.R");
-    let left = (left - up * left.dot(up)).normalize();
-    (up, left.cross(up))
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -296,7 +281,7 @@ fn main() {
                     let secs = t.elapsed().as_secs_f64();
                     let acc = area_accuracy(&mesh, &s.parts8, &out.parts8);
                     let lr = left_right(&mesh, &s.parts14, &out.parts14);
-                    let (tu, tf) = torso_frame(s);
+                    let (tu, tf) = s.torso_frame().expect("the synthetic skeleton's frame");
                     let up = out.frame.up_error_deg(*r * tu);
                     let front = out.frame.front_error_deg(*r * tf);
                     let world_up = out.frame.up_error_deg(*r * DVec3::Z);
@@ -317,13 +302,22 @@ fn main() {
                         conf: (out.confidence.segmentation, out.confidence.frame),
                         warnings: out.warnings.iter().map(|w| w.to_string()).collect(),
                         axes: match (out.skeleton.joint("chest"), out.skeleton.joint("waist")) {
-                            (Some(c), Some(w)) if (c - w).length() > 0.0 => Some((
-                                *r * tu,
-                                out.frame.up,
-                                (c - w).normalize(),
-                                out.frame.front,
-                                out.frame.left,
-                            )),
+                            (Some(c), Some(w)) if (c - w).length() > 0.0 => {
+                                let bone = (c - w).normalize();
+                                let torso = bodymark_segment::frame::torso_axis(
+                                    &out.working.mesh,
+                                    &out.working.parts8,
+                                    bone,
+                                )
+                                .unwrap_or(bone);
+                                Some(UpAxes {
+                                    truth: *r * tu,
+                                    bone,
+                                    torso,
+                                    front: out.frame.front,
+                                    left: out.frame.left,
+                                })
+                            }
                             _ => None,
                         },
                     }

@@ -206,15 +206,11 @@ pub fn check(mesh: &Mesh, graph: &MeshGraph, labels: &[i32]) -> Vec<Warning> {
 /// Handles (genus) of a connected, closed, manifold working mesh: `g = (2 − χ) / 2` with the
 /// Euler characteristic `χ = V − E + F` (Euler–Poincaré formula). A body (its holes capped) is
 /// a sphere, `g = 0`; every place where two limbs, or a limb and the torso, are fused into one
-/// surface adds a handle. `None` when the mesh is open or not manifold (then `χ` does not tell
-/// handles from holes and pinches).
+/// surface adds a handle. `None` when the mesh is open, not manifold or in several pieces (then
+/// `χ` does not tell handles from holes, pinches and debris).
 pub fn handles(mesh: &Mesh) -> Option<usize> {
     let t = bodymark_mesh::topology::Topology::new(mesh);
-    if !t.is_closed()
-        || !t.non_manifold_edges().is_empty()
-        || !t.non_manifold_vertices().is_empty()
-        || t.components().len() != 1
-    {
+    if !t.is_closed() || !t.is_manifold() || t.components().len() != 1 {
         return None;
     }
     Some(((2 - t.euler_characteristic()).max(0) / 2) as usize)

@@ -7,7 +7,7 @@
 use crate::{Error, Result};
 use bodymark_mesh::bvh::{Bvh, Ray};
 use bodymark_mesh::{DVec3, Mesh};
-use bodymark_spectral::eigen::{EigenOptions, EigenPairs, Spectrum};
+use bodymark_spectral::eigen::{eigs_smallest, EigenOptions, EigenPairs, Spectrum};
 use bodymark_spectral::LaplaceBeltrami;
 
 /// The `k` smallest eigenpairs of the Laplace–Beltrami operator of `mesh` as it is (cotangent
@@ -31,34 +31,34 @@ pub fn eigenpairs(mesh: &Mesh, k: usize, strict: bool) -> Result<EigenPairs> {
         residual_tolerance: 1e-3,
         ..EigenOptions::default()
     };
-    let mut lb = LaplaceBeltrami::new(mesh);
+    // The pairs are computed once and moved out, not cached in the operator and copied.
+    let solve = |lb: &LaplaceBeltrami| eigs_smallest(&lb.laplacian, &lb.mass, k, &lb.options);
+    let lb = LaplaceBeltrami::new(mesh);
     if strict {
-        match lb.ensure_eigenpairs(k) {
-            Ok(()) => return Ok(lb.cached().expect("computed").clone()),
+        match solve(&lb) {
+            Ok(pairs) => return Ok(pairs),
             Err(e) => log::warn!(
                 "eigenpairs with the default tolerances failed ({e}); retrying with looser ones"
             ),
         }
     }
-    let mut lb = lb.with_options(loose);
-    match lb.ensure_eigenpairs(k) {
-        Ok(()) => Ok(lb.cached().expect("computed").clone()),
+    let lb = lb.with_options(loose);
+    match solve(&lb) {
+        Ok(pairs) => Ok(pairs),
         Err(e) => {
             // Near-degenerate triangles can make the cotangent operator too ill-conditioned;
             // the intrinsic Delaunay (robust) Laplacian of the same mesh is not.
             log::warn!(
                 "eigenpairs of the cotangent Laplacian failed ({e}); using the robust Laplacian"
             );
-            let mut lb = LaplaceBeltrami::robust(mesh)
+            let lb = LaplaceBeltrami::robust(mesh)
                 .map_err(|e| Error::spectral("Laplacian of the working mesh", e))?
                 .with_options(EigenOptions {
                     tolerance: 1e-10,
                     residual_tolerance: 1e-2,
                     ..loose
                 });
-            lb.ensure_eigenpairs(k)
-                .map_err(|e| Error::spectral("eigenpairs of the working mesh", e))?;
-            Ok(lb.cached().expect("computed").clone())
+            solve(&lb).map_err(|e| Error::spectral("eigenpairs of the working mesh", e))
         }
     }
 }

@@ -111,7 +111,7 @@ pub fn compute(mesh: &Mesh, graph: &MeshGraph, options: &FeatureOptions) -> Resu
 /// Compute the features of a connected working mesh from eigenpairs computed by the caller
 /// ([`crate::descriptors::eigenpairs`] of this mesh, in its own units); only the first
 /// [`FeatureOptions::eigenpairs`] of them are used, so a larger set shared with other stages
-/// gives the same features.
+/// gives the same features up to the eigensolver's tolerance.
 pub fn compute_with(
     mesh: &Mesh,
     graph: &MeshGraph,

@@ -294,9 +294,11 @@ pub fn align(
     }
 }
 
-/// The major axis of the torso surface (area-weighted covariance of the torso vertices),
-/// pointed like `guess`; `None` without a torso or when the axis is more than 40° from `guess`.
-fn torso_axis(mesh: &Mesh, labels8: &[i32], guess: DVec3) -> Option<DVec3> {
+/// The major axis of the torso surface (area-weighted covariance of the vertices labelled
+/// torso in the 8-label `labels8`, by power iteration), pointed like `guess`; `None` without a
+/// torso or when the axis is more than 40° from `guess`. One of the two up candidates of
+/// [`align`].
+pub fn torso_axis(mesh: &Mesh, labels8: &[i32], guess: DVec3) -> Option<DVec3> {
     let areas = crate::eval::vertex_areas(mesh);
     let (mut w, mut c) = (0.0, DVec3::ZERO);
     for v in 0..mesh.vertex_count() {

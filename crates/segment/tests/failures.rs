@@ -9,8 +9,10 @@
 
 use bodymark_mesh::{DMat3, DVec3, Mesh};
 use bodymark_segment::{Segmentation, Segmenter, Warning};
-use bodymark_synth::{AssetPaths, BodyModel, Generator, PoseFamily, SynthOptions, SynthSample};
+use bodymark_synth::{Generator, PoseFamily, SynthOptions, SynthSample};
 use std::sync::OnceLock;
+
+mod common;
 
 /// parts14 indices (catalog order).
 const FOOT_L: i32 = 12;
@@ -20,18 +22,7 @@ const FOOT: i32 = 7;
 fn body() -> Option<&'static SynthSample> {
     static BODY: OnceLock<Option<SynthSample>> = OnceLock::new();
     BODY.get_or_init(|| {
-        let assets = match AssetPaths::discover(None) {
-            Ok(a) => a,
-            Err(e) => {
-                assert!(
-                    std::env::var_os("BODYMARK_ASSETS").is_none(),
-                    "BODYMARK_ASSETS is set but the assets do not load: {e}"
-                );
-                eprintln!("skipping: body assets missing (run scripts/fetch-assets.sh)");
-                return None;
-            }
-        };
-        let model = BodyModel::load(&assets).expect("assets load");
+        let model = common::body_model()?;
         let opts = SynthOptions {
             vertices: Some(3000),
             poses: vec![PoseFamily::APose],

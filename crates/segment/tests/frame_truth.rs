@@ -7,38 +7,16 @@
 //! Needs the body assets (`BODYMARK_ASSETS`, set by `scripts/test.sh`); skips when they are
 //! missing.
 
-use bodymark_mesh::DVec3;
 use bodymark_segment::Segmenter;
-use bodymark_synth::{AssetPaths, BodyModel, Generator, SynthOptions, SynthSample};
+use bodymark_synth::{Generator, SynthOptions};
 
-/// The joint-centre up of a synthetic body.
-fn true_up(s: &SynthSample) -> DVec3 {
-    let j = |n: &str| {
-        s.joints
-            .iter()
-            .find(|(m, _)| m == n)
-            .map(|x| x.1)
-            .unwrap_or_else(|| panic!("joint {n}"))
-    };
-    let hips = (j("upperleg01.L") + j("upperleg01.R")) / 2.0;
-    let shoulders = (j("upperarm01.L") + j("upperarm01.R")) / 2.0;
-    (shoulders - hips).normalize()
-}
+mod common;
 
 #[test]
 fn up_follows_the_joint_centres_without_a_lean() {
-    let assets = match AssetPaths::discover(None) {
-        Ok(a) => a,
-        Err(e) => {
-            assert!(
-                std::env::var_os("BODYMARK_ASSETS").is_none(),
-                "BODYMARK_ASSETS is set but the assets do not load: {e}"
-            );
-            eprintln!("skipping: body assets missing (run scripts/fetch-assets.sh)");
-            return;
-        }
+    let Some(model) = common::body_model() else {
+        return;
     };
-    let model = BodyModel::load(&assets).expect("assets load");
     let opts = SynthOptions {
         vertices: Some(2500),
         ..SynthOptions::default()
@@ -49,7 +27,7 @@ fn up_follows_the_joint_centres_without_a_lean() {
     for index in 0..8 {
         let s = generator.sample(4242, index).expect("sample");
         let r = seg.segment(&s.mesh).expect("segments");
-        let t = true_up(&s);
+        let (t, _) = s.torso_frame().expect("the skeleton's frame");
         let err = r.frame.up_error_deg(t);
         errors.push(err);
         // Signed: positive when the truth leans further forward than the estimate.

@@ -7,14 +7,8 @@ use bodymark_spectral::{eigen, laplacian, mass};
 use std::time::Instant;
 
 /// CPU time of this thread in seconds (robust to other load on the machine).
-fn cpu_time() -> f64 {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").unwrap_or_default();
-    s.split_whitespace()
-        .next()
-        .and_then(|x| x.parse::<f64>().ok())
-        .unwrap_or(0.0)
-        * 1e-9
-}
+mod common;
+use common::cpu_time;
 
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);

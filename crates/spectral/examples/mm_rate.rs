@@ -4,14 +4,8 @@ use bodymark_spectral::skinny;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, Par};
 
-fn cpu_time() -> f64 {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").unwrap_or_default();
-    s.split_whitespace()
-        .next()
-        .and_then(|x| x.parse::<f64>().ok())
-        .unwrap_or(0.0)
-        * 1e-9
-}
+mod common;
+use common::cpu_time;
 
 fn rate(fl: f64, reps: usize, mut f: impl FnMut()) -> f64 {
     let mut best = f64::INFINITY;

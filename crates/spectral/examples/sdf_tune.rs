@@ -6,14 +6,8 @@ use bodymark_mesh::bvh::Bvh;
 use bodymark_mesh::io;
 use bodymark_spectral::sdf;
 
-fn cpu_time() -> f64 {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").unwrap_or_default();
-    s.split_whitespace()
-        .next()
-        .and_then(|x| x.parse::<f64>().ok())
-        .unwrap_or(0.0)
-        * 1e-9
-}
+mod common;
+use common::cpu_time;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();

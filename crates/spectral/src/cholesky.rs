@@ -285,12 +285,8 @@ impl SparseCholesky {
             self.dim(),
             "right-hand side length must match the matrix order"
         );
-        let plan = &*self.pattern.plan;
-        let mut x: Vec<[f64; 1]> = plan.fwd.iter().map(|&i| [rhs[i as usize]]).collect();
-        self.solve_permuted(&mut x);
-        for (k, &i) in plan.fwd.iter().enumerate() {
-            rhs[i as usize] = x[k][0];
-        }
+        let n = rhs.len();
+        self.solve_group::<1>(MatMut::from_column_major_slice_mut(rhs, n, 1));
     }
 
     /// The reference solve of faer itself (slower; kept for tests and comparisons).
@@ -315,8 +311,7 @@ impl SparseCholesky {
             .collect();
         self.solve_permuted(&mut x);
         for c in 0..B {
-            let col = rhs.rb_mut().col_mut(c);
-            let mut col = col;
+            let mut col = rhs.rb_mut().col_mut(c);
             for (k, &i) in plan.fwd.iter().enumerate() {
                 col[i as usize] = x[k][c];
             }
@@ -328,8 +323,9 @@ impl SparseCholesky {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked above); the kernel only uses safe
-                // Rust and computes bit-identical results on either path (no FMA contraction).
+                // SAFETY: the CPU supports AVX2 (checked above); `solve_kernel`'s own
+                // preconditions are asserted inside it. Only AVX2 is enabled (no FMA
+                // contraction), so both paths compute bit-identical results.
                 unsafe { solve_avx2::<B>(&self.pattern.plan, &self.values, x) };
                 return;
             }

@@ -62,10 +62,17 @@ impl EigenOptions {
     /// `1e-6`, not to machine precision): Ritz tolerance `1e-7` and residual check `1e-5`,
     /// which saves about one thick restart at k = 100. Everything else as [`Default`].
     pub fn for_descriptors() -> Self {
+        Self::with_tolerance(DESCRIPTOR_TOLERANCE)
+    }
+
+    /// Ritz tolerance `tolerance`, with the explicit residual check loosened to
+    /// `max(default, 100·tolerance)` so that it can pass; everything else as [`Default`].
+    pub fn with_tolerance(tolerance: f64) -> Self {
+        let d = Self::default();
         EigenOptions {
-            tolerance: DESCRIPTOR_TOLERANCE,
-            residual_tolerance: 1e-5,
-            ..Default::default()
+            tolerance,
+            residual_tolerance: d.residual_tolerance.max(100.0 * tolerance),
+            ..d
         }
     }
 }

@@ -6,25 +6,30 @@
 
 use faer::{Accum, MatMut, MatRef, Par};
 
+/// Whether the AVX2+FMA kernels apply: an x86-64 CPU with both features, and `q` and `w`
+/// with unit row stride (column-major); `n = 0` has nothing to do.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn simd_applies(n: usize, q_row_stride: isize, w_row_stride: isize) -> bool {
+    n > 0
+        && q_row_stride == 1
+        && w_row_stride == 1
+        && std::arch::is_x86_feature_detected!("avx2")
+        && std::arch::is_x86_feature_detected!("fma")
+}
+
 /// `c = qᵀ w` (`c` is `k × b`, overwritten).
 ///
 /// # Panics
-/// On mismatched shapes or non-unit row strides.
+/// On mismatched shapes. Views without unit row stride (and other CPUs) use faer's matmul.
 pub fn at_b(q: MatRef<'_, f64>, w: MatRef<'_, f64>, c: MatMut<'_, f64>) {
     let (n, k, b) = (q.nrows(), q.ncols(), w.ncols());
     assert!(w.nrows() == n && c.nrows() == k && c.ncols() == b);
     #[cfg(target_arch = "x86_64")]
-    {
-        if n > 0
-            && q.row_stride() == 1
-            && w.row_stride() == 1
-            && std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU has AVX2 and FMA (checked) and both inputs have unit row stride.
-            unsafe { simd::at_b(q, w, c) };
-            return;
-        }
+    if simd_applies(n, q.row_stride(), w.row_stride()) {
+        // SAFETY: the CPU has AVX2 and FMA (checked) and both inputs have unit row stride.
+        unsafe { simd::at_b(q, w, c) };
+        return;
     }
     faer::linalg::matmul::matmul(c, Accum::Replace, q.transpose(), w, 1.0, Par::Seq);
 }
@@ -32,22 +37,15 @@ pub fn at_b(q: MatRef<'_, f64>, w: MatRef<'_, f64>, c: MatMut<'_, f64>) {
 /// `w -= q c` (`c` is `k × b`).
 ///
 /// # Panics
-/// On mismatched shapes or non-unit row strides.
+/// On mismatched shapes. Views without unit row stride (and other CPUs) use faer's matmul.
 pub fn sub_a_b(w: MatMut<'_, f64>, q: MatRef<'_, f64>, c: MatRef<'_, f64>) {
     let (n, k, b) = (q.nrows(), q.ncols(), w.ncols());
     assert!(w.nrows() == n && c.nrows() == k && c.ncols() == b);
     #[cfg(target_arch = "x86_64")]
-    {
-        if n > 0
-            && q.row_stride() == 1
-            && w.row_stride() == 1
-            && std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU has AVX2 and FMA (checked) and both matrices have unit row stride.
-            unsafe { simd::sub_a_b(w, q, c) };
-            return;
-        }
+    if simd_applies(n, q.row_stride(), w.row_stride()) {
+        // SAFETY: the CPU has AVX2 and FMA (checked) and both matrices have unit row stride.
+        unsafe { simd::sub_a_b(w, q, c) };
+        return;
     }
     faer::linalg::matmul::matmul(w, Accum::Add, q, c, -1.0, Par::Seq);
 }

@@ -207,6 +207,27 @@ pub struct SynthSample {
     pub meta: SampleInfo,
 }
 
+impl SynthSample {
+    /// The joint centre `name` (a [`JOINT_BONES`] entry), `None` when it was not reported.
+    pub fn joint(&self, name: &str) -> Option<DVec3> {
+        self.joints.iter().find(|(n, _)| n == name).map(|j| j.1)
+    }
+
+    /// The body frame of the skeleton, in the spirit of paper 000 §3.2 — the reference the
+    /// segmenter's frame is scored against: `up` from the middle of the hip joints
+    /// (`upperleg01`) to the middle of the shoulder joints (`upperarm01`), `left` along the hip
+    /// joints made orthogonal to `up`, `front = left × up`. Returns `(up, front)` (unit), `None`
+    /// without those joints or for a degenerate skeleton.
+    pub fn torso_frame(&self) -> Option<(DVec3, DVec3)> {
+        let (hl, hr) = (self.joint("upperleg01.L")?, self.joint("upperleg01.R")?);
+        let (sl, sr) = (self.joint("upperarm01.L")?, self.joint("upperarm01.R")?);
+        let up = ((sl + sr) / 2.0 - (hl + hr) / 2.0).try_normalize()?;
+        let left = hl - hr;
+        let left = (left - up * left.dot(up)).try_normalize()?;
+        Some((up, left.cross(up)))
+    }
+}
+
 /// Bones whose heads are reported as joint centres.
 pub const JOINT_BONES: [&str; 25] = [
     "root",

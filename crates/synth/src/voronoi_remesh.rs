@@ -561,15 +561,18 @@ pub fn resample<R: Rng>(top: &FineTopology, coarse: &[DVec3], k: usize, rng: &mu
     let lloyd_on_coarse =
         top.coarse >= LLOYD_PER_SEED * k && seeds.iter().all(|&s| (s as usize) < top.coarse);
     if lloyd_on_coarse || n >= 8 * seeds.len() {
-        let (owner, of): (Vec<u32>, Box<dyn Fn(usize) -> usize>) = if lloyd_on_coarse {
+        let owner = if lloyd_on_coarse {
             let cw = edge_lengths(&top.coarse_start, &top.coarse_adj, &p);
-            let owner = regions(&top.coarse_start, &top.coarse_adj, &cw, &seeds);
-            (owner, Box::new(|v: usize| top.root[v] as usize))
+            regions(&top.coarse_start, &top.coarse_adj, &cw, &seeds)
         } else {
-            (
-                regions(&top.adj_start, &top.adj, &w, &seeds),
-                Box::new(|v: usize| v),
-            )
+            regions(&top.adj_start, &top.adj, &w, &seeds)
+        };
+        let of = |v: usize| {
+            if lloyd_on_coarse {
+                top.root[v] as usize
+            } else {
+                v
+            }
         };
         let m = owner.len();
         let mut sum = vec![DVec3::ZERO; seeds.len()];

@@ -275,12 +275,10 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
             );
         }
         let base = operator(&mesh, args.robust, &args.input)?;
-        let defaults = bodymark_spectral::eigen::EigenOptions::default();
+        let tol = bodymark_spectral::eigen::EigenOptions::with_tolerance(args.eigen_tolerance);
         let options = bodymark_spectral::eigen::EigenOptions {
-            tolerance: args.eigen_tolerance,
-            residual_tolerance: defaults
-                .residual_tolerance
-                .max(100.0 * args.eigen_tolerance),
+            tolerance: tol.tolerance,
+            residual_tolerance: tol.residual_tolerance,
             ..base.options
         };
         lb = base.with_options(options);

@@ -1,6 +1,6 @@
 //! The per-vertex feature vector of paper 000 §3.3, Table 1.
 
-use super::part_frame::{frame_from_parts, PartFrame};
+use super::part_frame::{frame_from_parts, PartFrame, PartMoments};
 use super::part_heat_diffusion::{PhdsOptions, PhdsSolver};
 use super::shape_diameter::{shape_diameter, PAPER_CONES};
 use crate::boost::DenseMatrix;
@@ -293,22 +293,14 @@ pub fn vertex_features_with(
             }
             Block::Position => {
                 let r = frame.to_body();
-                let mut sum = [DVec3::ZERO; 14];
-                let mut weight = [0.0f64; 14];
-                for (v, &l) in parts14.iter().enumerate() {
-                    if (0..14).contains(&l) {
-                        sum[l as usize] += mesh.positions[v] * areas[v];
-                        weight[l as usize] += areas[v];
-                    }
-                }
+                let parts = PartMoments::new(mesh, parts14, &areas);
                 let rel: Vec<DVec3> = (0..n)
                     .map(|v| {
-                        let l = parts14[v];
-                        if !(0..14).contains(&l) || !(weight[l as usize] > 0.0) {
-                            return DVec3::ZERO;
+                        let l = usize::try_from(parts14[v]).unwrap_or(usize::MAX);
+                        match parts.centroid(l) {
+                            Some(c) => r * (mesh.positions[v] - c) / parts.area[l].sqrt(),
+                            None => DVec3::ZERO,
                         }
-                        let c = sum[l as usize] / weight[l as usize];
-                        r * (mesh.positions[v] - c) / weight[l as usize].sqrt()
                     })
                     .collect();
                 put(offset, w, &|v, j| rel[v][j]);

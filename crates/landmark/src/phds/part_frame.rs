@@ -23,6 +23,36 @@ impl PartFrame {
     }
 }
 
+/// Area and area-weighted centroid of each of the 14 segments.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PartMoments {
+    /// Area-weighted sum of the positions, per segment.
+    sum: [DVec3; 14],
+    /// Area of each segment (sum of its vertex areas; negative areas count as 0).
+    pub area: [f64; 14],
+}
+
+impl PartMoments {
+    /// The moments of `labels` (`parts14` index per vertex, `-1` = none) with `vertex_areas`.
+    pub fn new(mesh: &Mesh, labels: &[i32], vertex_areas: &[f64]) -> PartMoments {
+        let mut sum = [DVec3::ZERO; 14];
+        let mut area = [0.0f64; 14];
+        for (v, &l) in labels.iter().enumerate() {
+            if (0..14).contains(&l) {
+                let a = vertex_areas[v].max(0.0);
+                sum[l as usize] += mesh.positions[v] * a;
+                area[l as usize] += a;
+            }
+        }
+        PartMoments { sum, area }
+    }
+
+    /// The centroid of segment `i`, `None` when it has no area (or `i` is not a segment).
+    pub fn centroid(&self, i: usize) -> Option<DVec3> {
+        (i < 14 && self.area[i] > 0.0).then(|| self.sum[i] / self.area[i])
+    }
+}
+
 /// The body frame of a mesh whose vertices carry `parts14` labels (index into
 /// `catalog::PARTS14`, `-1` = none).
 ///
@@ -36,16 +66,8 @@ impl PartFrame {
 /// `None` when the head, the torso or both left/right pairs are missing, or the directions
 /// are degenerate.
 pub fn frame_from_parts(mesh: &Mesh, labels: &[i32], vertex_areas: &[f64]) -> Option<PartFrame> {
-    let mut sum = [DVec3::ZERO; 14];
-    let mut weight = [0.0f64; 14];
-    for (v, &l) in labels.iter().enumerate() {
-        if (0..14).contains(&l) {
-            let a = vertex_areas[v].max(0.0);
-            sum[l as usize] += mesh.positions[v] * a;
-            weight[l as usize] += a;
-        }
-    }
-    let centroid = |i: usize| (weight[i] > 0.0).then(|| sum[i] / weight[i]);
+    let parts = PartMoments::new(mesh, labels, vertex_areas);
+    let centroid = |i: usize| parts.centroid(i);
     let head = centroid(0)?;
     let torso = centroid(1)?;
     let up = (head - torso).normalize_or_zero();
