@@ -4,7 +4,13 @@
 //! ```text
 //! cargo run --release -p bodymark-segment --example experiment -- train MODEL N SEED
 //! cargo run --release -p bodymark-segment --example experiment -- eval MODEL N SEED [SMOOTHNESS|-]
+//! cargo run --release -p bodymark-segment --example experiment -- refine OUT.json N SEEDS MODEL
 //! ```
+//!
+//! `refine` fits the frame refiner (`bodymark_segment::refine`) on N bodies per seed (SEEDS a
+//! comma list), made as in `eval` and segmented by MODEL with the refinement off, and writes
+//! it as JSON. `SEGMENT_REFINER=FILE` makes `eval` use that refiner instead of the embedded
+//! one, `SEGMENT_REFINER=none` turns the refinement off.
 //!
 //! `eval` makes N unseen bodies (seed SEED: other subjects than the training seeds; all pose
 //! families; resolutions cycling through 1.2k … 15k vertices; every other body with scanner
@@ -19,6 +25,7 @@
 //! `UP_FORWARD_TILT_DEG`.
 use bodymark_mesh::{DMat3, DQuat, DVec3, Mesh};
 use bodymark_segment::eval::{area_accuracy, left_right};
+use bodymark_segment::refine::{self, FitOptions, FrameRefiner};
 use bodymark_segment::{train_meshes, LabelledMesh, Segmenter, TrainOptions};
 use bodymark_synth::{AssetPaths, Augment, BodyModel, Generator, SynthOptions, SynthSample};
 use rand::{Rng, SeedableRng};
@@ -212,7 +219,7 @@ fn main() {
     let cmd = args[1].as_str();
     let path = Path::new(&args[2]);
     let n: usize = args[3].parse().unwrap();
-    let seed: u64 = args[4].parse().unwrap();
+    let seed: u64 = args[4].parse().unwrap_or(0);
     match cmd {
         "train" => {
             let t = Instant::now();
@@ -254,8 +261,77 @@ fn main() {
             }
             seg.write(path, true).unwrap();
         }
+        "refine" => {
+            // refine OUT N SEEDS MODEL: fit the frame refiner on N bodies per seed (comma list)
+            // segmented by MODEL with the refinement off.
+            let seeds: Vec<u64> = args[4].split(',').map(|x| x.parse().unwrap()).collect();
+            let mut seg = Segmenter::read(Path::new(&args[5])).unwrap();
+            let mut o = seg.options().clone();
+            o.refine_frame = false;
+            seg.set_options(o);
+            let t = Instant::now();
+            let mut xs = Vec::new();
+            let mut ys = Vec::new();
+            for &sd in &seeds {
+                let samples = make(&gens, &gens_h, sd, n, 2);
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(sd);
+                let rots: Vec<DMat3> = (0..n).map(|_| random_rotation(&mut rng)).collect();
+                let rows: Vec<Option<(Vec<f64>, [f64; 3])>> = samples
+                    .par_iter()
+                    .zip(&rots)
+                    .map(|(s, r)| {
+                        let mut mesh: Mesh = s.mesh.clone();
+                        mesh.transform(*r, DVec3::new(0.3, -2.0, 1.0));
+                        let out = seg.segment(&mesh).ok()?;
+                        let (tu, tf) = s.torso_frame()?;
+                        let x = refine::features(
+                            &out.working.mesh,
+                            &out.working.parts8,
+                            &out.skeleton,
+                            &out.frame,
+                        )?;
+                        let y = refine::corrections(&out.frame, *r * tu, *r * tf)?;
+                        Some((x, y))
+                    })
+                    .collect();
+                for (x, y) in rows.into_iter().flatten() {
+                    xs.push(x);
+                    ys.push(y);
+                }
+                eprintln!(
+                    "seed {sd}: {} rows, {:.0} s",
+                    xs.len(),
+                    t.elapsed().as_secs_f64()
+                );
+            }
+            let provenance = format!(
+                "{} synthetic bodies per seed, seeds {}, every other with scanner holes, \
+                 random rotations, 1.2k-15k vertices, segmented by {} with the refinement off \
+                 (cargo run --release -p bodymark-segment --example experiment -- refine OUT \
+                 {n} {} MODEL)",
+                n,
+                args[4],
+                Path::new(&args[5]).file_name().unwrap().to_string_lossy(),
+                args[4]
+            );
+            let r = FrameRefiner::fit(&xs, &ys, &FitOptions::default(), &provenance).unwrap();
+            eprintln!("fitted on {} of {} bodies", r.bodies, xs.len());
+            std::fs::write(path, r.to_json() + "\n").unwrap();
+        }
         "eval" => {
             let mut seg = Segmenter::read(path).unwrap();
+            match std::env::var("SEGMENT_REFINER").ok().as_deref() {
+                Some("none") => {
+                    let mut o = seg.options().clone();
+                    o.refine_frame = false;
+                    seg.set_options(o);
+                }
+                Some(f) => seg.set_refiner(Some(
+                    FrameRefiner::from_json(&std::fs::read_to_string(f).unwrap(), Path::new(f))
+                        .unwrap(),
+                )),
+                None => {}
+            }
             if let Some(l) = args.get(5).filter(|l| *l != "-") {
                 let mut o = seg.options().clone();
                 o.mrf.smoothness = l.parse().unwrap();

@@ -47,6 +47,7 @@ pub mod graph;
 pub mod holes;
 pub mod max_flow;
 pub mod mrf;
+pub mod refine;
 mod segmenter;
 pub mod segments;
 pub mod skeleton;

@@ -9,6 +9,7 @@ use crate::features::{self, FeatureOptions, FEATURE_VERSION};
 use crate::gbdt::Gbdt;
 use crate::graph::MeshGraph;
 use crate::mrf::{self, MrfOptions};
+use crate::refine::{self, FrameRefiner};
 use crate::segments::Segments;
 use crate::types::{Confidence, Segmentation, Timing, Warning, WorkingSegmentation};
 use crate::working::{self, Working};
@@ -57,6 +58,15 @@ pub struct SegmentOptions {
     /// caller, never stored in model files (`serde(skip)`: old files load unchanged).
     #[serde(skip)]
     pub keep_eigenpairs: usize,
+    /// Refine the body frame with the learned correction of [`crate::refine`] (default
+    /// `true`; `false` gives the boundary-centre frame of paper 000 §3.2 alone, which is what
+    /// a refiner is fitted on). A run-time setting, never stored in model files.
+    #[serde(skip, default = "yes")]
+    pub refine_frame: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Default for SegmentOptions {
@@ -67,6 +77,7 @@ impl Default for SegmentOptions {
             cleanup: true,
             fill_holes: false,
             keep_eigenpairs: 0,
+            refine_frame: true,
         }
     }
 }
@@ -131,6 +142,8 @@ struct Payload {
 pub struct Segmenter {
     header: ModelHeader,
     payload: Payload,
+    /// The frame refiner, when not the embedded default.
+    refiner: Option<FrameRefiner>,
 }
 
 impl Segmenter {
@@ -173,6 +186,7 @@ impl Segmenter {
                 options,
                 classifier,
             },
+            refiner: None,
         }
     }
 
@@ -189,6 +203,18 @@ impl Segmenter {
     /// Replace the run-time settings.
     pub fn set_options(&mut self, options: SegmentOptions) {
         self.payload.options = options;
+    }
+
+    /// The frame refiner in use ([`FrameRefiner::default_model`] unless replaced).
+    pub fn refiner(&self) -> &FrameRefiner {
+        self.refiner
+            .as_ref()
+            .unwrap_or_else(|| FrameRefiner::default_model())
+    }
+
+    /// Replace the frame refiner (`None`: the embedded default).
+    pub fn set_refiner(&mut self, refiner: Option<FrameRefiner>) {
+        self.refiner = refiner;
     }
 
     /// The feature settings the model was trained with.
@@ -259,7 +285,11 @@ impl Segmenter {
                 payload.features.dims()
             )));
         }
-        Ok(Segmenter { header, payload })
+        Ok(Segmenter {
+            header,
+            payload,
+            refiner: None,
+        })
     }
 
     /// Read a model file.
@@ -369,7 +399,12 @@ impl Segmenter {
         lap("clean-up", &mut timings);
         let segs = Segments::new(mesh, &graph, &labels8);
         let sk = skeleton::extract(mesh, &segs);
-        let al = frame::align(mesh, &graph, &segs, &sk, &labels8);
+        let mut al = frame::align(mesh, &graph, &segs, &sk, &labels8);
+        if self.payload.options.refine_frame {
+            if let Some(x) = refine::features(mesh, &labels8, &al.skeleton, &al.frame) {
+                al.frame = self.refiner().apply(&al.frame, &x);
+            }
+        }
         lap("skeleton and frame", &mut timings);
         // Confidence of the segmentation.
         let total: f64 = graph.area.iter().sum::<f64>().max(f64::MIN_POSITIVE);
