@@ -217,4 +217,32 @@ fn train_then_segment_and_align_with_the_trained_model() {
         (m.positions[f[0] as usize] - m.positions[f[1] as usize]).length()
     };
     assert!((e(&aligned) - e(&mesh)).abs() < 1e-3 * e(&mesh).max(1e-9));
+    // --no-refine keeps the boundary-centre frame: another up (the learned correction moves it
+    // by a little), the same parts.
+    ok(&bodymark(
+        &[
+            "align",
+            "a/000000.ply",
+            "--model",
+            "m.bmseg",
+            "-o",
+            "raw.ply",
+            "--frame",
+            "raw.json",
+            "--no-refine",
+        ],
+        d.path(),
+    ));
+    let up = |f: &str| -> [f64; 3] {
+        let v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(d.path().join(f)).unwrap()).unwrap();
+        let u = &v["frame"]["up"];
+        [0, 1, 2].map(|i| u[i].as_f64().unwrap_or_else(|| panic!("{f}: frame.up {u}")))
+    };
+    let (a, b) = (up("al.json"), up("raw.json"));
+    let angle = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees();
+    assert!(angle > 1e-3 && angle < 15.0, "refined vs raw up: {angle}°");
 }

@@ -36,12 +36,12 @@ pub const SLABS: usize = 10;
 pub const SLAB_RANGE: (f64, f64) = (-0.3, 1.3);
 
 /// Format version of [`FrameRefiner`] files.
-pub const REFINER_VERSION: u32 = 1;
+pub const REFINER_VERSION: u32 = 2;
 
 /// Length of the feature vector of [`features`]: 6 per slab, neck and head tip (2 each),
-/// thigh and upper-arm directions per side (2 each), four left–right axes (2 each), two feet
-/// (3 each).
-pub const FEATURES: usize = 6 * SLABS + 4 + 8 + 8 + 6;
+/// thigh, shank and upper-arm directions per side (3 each), four left–right axes (2 each), two
+/// feet (3 each).
+pub const FEATURES: usize = 6 * SLABS + 4 + 18 + 8 + 6;
 
 /// The embedded default refiner (see `crates/segment/models/README.md`).
 static DEFAULT_REFINER: &str = include_str!("../models/frame-refine.json");
@@ -190,14 +190,14 @@ pub fn features(
         let q = j(n).map_or(DVec3::ZERO, |p| (p - hip) / scale);
         x.extend([q.dot(fr), q.dot(le)]);
     }
-    // Thigh and upper-arm directions.
+    // Thigh, shank and upper-arm directions.
     for side in ["l", "r"] {
-        for (a, b) in [("hip", "knee"), ("shoulder", "elbow")] {
+        for (a, b) in [("hip", "knee"), ("knee", "ankle"), ("shoulder", "elbow")] {
             let t = match (j(&format!("{a}_{side}")), j(&format!("{b}_{side}"))) {
                 (Some(p), Some(q)) => (q - p).normalize_or_zero(),
                 _ => DVec3::ZERO,
             };
-            x.extend([t.dot(up), t.dot(fr)]);
+            x.extend([t.dot(up), t.dot(fr), t.dot(le)]);
         }
     }
     // Left–right axes.

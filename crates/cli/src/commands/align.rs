@@ -31,6 +31,10 @@ pub struct Args {
     /// A segmentation model from `bodymark train --method segment` [default: built in].
     #[arg(long, value_name = "MODEL")]
     pub model: Option<PathBuf>,
+    /// Keep the body frame of the boundary-curve centres (paper 000 §3.2) instead of refining
+    /// it with the built-in learned correction (see reports/segment, section 1).
+    #[arg(long)]
+    pub no_refine: bool,
     /// Replace output files that exist.
     #[arg(long)]
     pub force: bool,
@@ -55,7 +59,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         check_new(p, args.force)?;
     }
     let mesh = bodymark_mesh::io::read(&args.mesh)?;
-    let seg = load_segmenter(args.model.as_deref(), None)?;
+    let seg = load_segmenter(args.model.as_deref(), None, !args.no_refine)?;
     let r = seg
         .segment(&mesh)
         .with_context(|| format!("cannot align {}", args.mesh.display()))?;

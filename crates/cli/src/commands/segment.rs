@@ -53,6 +53,10 @@ pub struct Args {
     /// Vertices of the working mesh [default: the model's, 2048].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(200..=50000))]
     pub working_vertices: Option<u32>,
+    /// Keep the body frame of the boundary-curve centres (paper 000 §3.2) instead of refining
+    /// it with the built-in learned correction (see reports/segment, section 1).
+    #[arg(long)]
+    pub no_refine: bool,
     /// Run the segmentation this many times and print the median time of each stage (the
     /// outputs are written once).
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
@@ -62,20 +66,23 @@ pub struct Args {
     pub force: bool,
 }
 
-/// Load the segmenter: a model file or the built-in one, with an optional working size.
+/// Load the segmenter: a model file or the built-in one, with an optional working size and the
+/// frame refinement on or off.
 pub(crate) fn load_segmenter(
     model: Option<&Path>,
     working: Option<u32>,
+    refine: bool,
 ) -> anyhow::Result<Segmenter> {
     let mut seg = match model {
         Some(p) => Segmenter::read(p)?,
         None => Segmenter::default_model().context("the built-in segmentation model")?,
     };
+    let mut o = seg.options().clone();
     if let Some(n) = working {
-        let mut o = seg.options().clone();
         o.working_vertices = n as usize;
-        seg.set_options(o);
     }
+    o.refine_frame = refine;
+    seg.set_options(o);
     Ok(seg)
 }
 
@@ -166,7 +173,11 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         check_new(p, args.force)?;
     }
     let mesh = bodymark_mesh::io::read(&args.mesh)?;
-    let seg = load_segmenter(args.model.as_deref(), args.working_vertices)?;
+    let seg = load_segmenter(
+        args.model.as_deref(),
+        args.working_vertices,
+        !args.no_refine,
+    )?;
     let mut runs: Vec<(f64, Vec<(String, f64)>)> = Vec::new();
     let mut result = None;
     for _ in 0..args.repeat {
