@@ -5,7 +5,10 @@
 //! cargo run --release -p bodymark-segment --example experiment -- train MODEL N SEED
 //! cargo run --release -p bodymark-segment --example experiment -- eval MODEL N SEED [SMOOTHNESS|-]
 //! cargo run --release -p bodymark-segment --example experiment -- refine OUT.json N SEEDS MODEL
+//! cargo run --release -p bodymark-segment --example experiment -- dump OUT.ply N SEED
 //! ```
+//!
+//! `dump` writes body N−1 of `eval … N SEED` (the last of the N) as a mesh.
 //!
 //! `refine` fits the frame refiner (`bodymark_segment::refine`) on N bodies per seed (SEEDS a
 //! comma list), made as in `eval` and segmented by MODEL with the refinement off, and writes
@@ -260,6 +263,16 @@ fn main() {
                 eprintln!("  {:>16} {:.0}", names[i], imp[i]);
             }
             seg.write(path, true).unwrap();
+        }
+        "dump" => {
+            // dump OUT.ply N SEED: body N-1 of `eval`'s seed SEED, as `eval` makes it (moved and
+            // rotated), written as a mesh for a closer look.
+            let samples = make(&gens, &gens_h, seed, n, 2);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let rots: Vec<DMat3> = (0..n).map(|_| random_rotation(&mut rng)).collect();
+            let mut mesh = samples[n - 1].mesh.clone();
+            mesh.transform(rots[n - 1], DVec3::new(0.3, -2.0, 1.0));
+            bodymark_mesh::io::write(path, &mesh).unwrap();
         }
         "refine" => {
             // refine OUT N SEEDS MODEL: fit the frame refiner on N bodies per seed (comma list)
