@@ -1,6 +1,8 @@
 //! Tuning harness for the eigensolver: `cargo run --release --example eigen_tune -p
 //! bodymark-spectral -- [MESH] [K] [BLOCK...]`. Without a mesh, a unit icosphere simplified to
-//! 7000 vertices is used. Prints time, operator applications and restarts per block size.
+//! 7000 vertices is used; `BLOB=N` instead builds the bumpy sphere of `bodymark bench`
+//! simplified to `N` vertices (2048 and 7000 there). Prints time, operator applications and
+//! restarts per block size.
 
 use bodymark_mesh::{io, shapes, simplify};
 use bodymark_spectral::{eigen, laplacian, mass};
@@ -15,6 +17,9 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mesh = match args.first().filter(|a| a.contains('.')) {
         Some(path) => io::read(std::path::Path::new(path)).expect("read mesh"),
+        None if std::env::var("BLOB").is_ok() => {
+            blob(std::env::var("BLOB").unwrap().parse().expect("BLOB=N"))
+        }
         None => {
             let s = shapes::icosphere(1.0, 6);
             simplify::simplify(&s, 7000, &Default::default())
@@ -96,6 +101,27 @@ fn main() {
             p.values[k - 1]
         );
     }
+}
+
+/// The benchmark mesh of `bodymark bench` (crates/cli/src/commands/bench.rs, `blob`): a bumpy
+/// sphere (radius 1 ± 0.15) from a 10242-vertex icosphere simplified to about `target`
+/// vertices.
+fn blob(target: usize) -> bodymark_mesh::Mesh {
+    let mut m = shapes::icosphere(1.0, 5);
+    for p in m.positions.iter_mut() {
+        let u = p.normalize();
+        let r = 1.0
+            + 0.1 * (3.0 * u.x).sin() * (2.0 * u.y).cos()
+            + 0.05 * (5.0 * u.z + 1.0).sin()
+            + 0.3 * u.z.max(0.0).powi(4);
+        *p = u * r;
+    }
+    if target >= m.vertex_count() {
+        return m;
+    }
+    simplify::simplify(&m, target, &Default::default())
+        .expect("simplify")
+        .mesh
 }
 
 #[allow(dead_code)]

@@ -20,12 +20,21 @@ fn rate(fl: f64, reps: usize, mut f: impl FnMut()) -> f64 {
 }
 
 fn main() {
+    restart_rate();
     let n = 7000;
-    for &(kc, b) in &[(216usize, 8usize), (216, 16), (216, 32)] {
+    for &(kc, b) in &[
+        (100usize, 8usize),
+        (216, 6),
+        (216, 8),
+        (216, 10),
+        (216, 12),
+        (216, 16),
+        (216, 32),
+    ] {
         let q = Mat::<f64>::from_fn(n, kc, |i, j| ((i * 7 + j * 13) % 17) as f64);
         let mut w = Mat::<f64>::from_fn(n, b, |i, j| ((i * 3 + j) % 11) as f64);
         let mut c = Mat::<f64>::zeros(kc, b);
-        let reps = 100 / (b / 8);
+        let reps = (800 / b).max(1);
         let fl = 2.0 * n as f64 * kc as f64 * b as f64;
         let f1 = rate(fl, reps, || {
             matmul(
@@ -57,5 +66,27 @@ fn main() {
         println!(
             "k {kc} b {b}: QᵀW faer {f1:.1} skinny {s1:.1} GF/s; W-QC faer {f2:.1} skinny {s2:.1} GF/s"
         );
+    }
+}
+
+/// The thick-restart product `Q Y` (basis times kept Ritz coefficients) at k = 100 shapes.
+fn restart_rate() {
+    let n = 7000;
+    for &(act, kact) in &[(216usize, 140usize), (216, 100), (100, 60)] {
+        let q = Mat::<f64>::from_fn(n, act, |i, j| ((i * 7 + j * 13) % 17) as f64);
+        let y = Mat::<f64>::from_fn(act, kact, |i, j| ((i * 3 + j) % 11) as f64);
+        let mut out = Mat::<f64>::zeros(n, kact);
+        let fl = 2.0 * (n * act * kact) as f64;
+        let r = rate(fl, 10, || {
+            matmul(
+                out.as_mut(),
+                Accum::Replace,
+                q.as_ref(),
+                y.as_ref(),
+                1.0,
+                Par::Seq,
+            )
+        });
+        println!("restart product {n}x{act}x{kact}: faer {r:.1} GF/s");
     }
 }
