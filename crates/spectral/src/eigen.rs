@@ -856,9 +856,14 @@ fn orthonormalize_block(
     par: Par,
 ) -> (Mat<f64>, Mat<f64>) {
     let (n, b) = (w.nrows(), w.ncols());
-    let qr = w.qr();
-    let mut qn = qr.compute_thin_Q();
-    let mut r = qr.thin_R().to_owned();
+    // CholeskyQR2 when `w` is well conditioned, Householder QR otherwise.
+    let (mut qn, mut r) = match cholesky_qr2(w) {
+        Some(qr) => qr,
+        None => {
+            let qr = w.qr();
+            (qr.compute_thin_Q(), qr.thin_R().to_owned())
+        }
+    };
     let scale = norms0
         .iter()
         .cloned()
@@ -920,6 +925,84 @@ fn orthonormalize_block(
     }
     qn.copy_from(&out);
     (qn, r)
+}
+
+/// `W = QR` by Cholesky QR applied twice (Yamamoto, Nakatsukasa, Yanagisawa & Fukaya 2015,
+/// "Roundoff error analysis of the CholeskyQR2 algorithm"): `R₁ = chol(WᵀW)`, `Q₁ = W R₁⁻¹`,
+/// then the same for `Q₁`. As accurate as Householder QR (orthogonality and residual to
+/// machine precision) when `cond(W) ≲ ε^{-1/2}`, at a fraction of its cost for narrow blocks.
+/// `None` when a Cholesky factorisation breaks down or the second Gram matrix is not within
+/// 0.1 of the identity (`W` too ill conditioned): callers then use Householder QR.
+fn cholesky_qr2(w: MatRef<'_, f64>) -> Option<(Mat<f64>, Mat<f64>)> {
+    let (n, b) = (w.nrows(), w.ncols());
+    let mut q1 = Mat::<f64>::zeros(n, b);
+    let r1 = cholesky_qr(w, q1.as_mut())?;
+    let mut q = Mat::<f64>::zeros(n, b);
+    let r2 = cholesky_qr(q1.as_ref(), q.as_mut())?;
+    for c in 0..b {
+        for r in 0..=c {
+            let e = if r == c { 1.0 } else { 0.0 };
+            if !((r2[(r, c)] - e).abs() <= 0.1) {
+                return None;
+            }
+        }
+    }
+    // R = R₂ R₁ (both upper triangular).
+    let r = Mat::<f64>::from_fn(b, b, |i, j| {
+        if i > j {
+            0.0
+        } else {
+            (i..=j).map(|t| r2[(i, t)] * r1[(t, j)]).sum()
+        }
+    });
+    Some((q, r))
+}
+
+/// One Cholesky QR step: `R = chol(WᵀW)` (upper triangular) and `Q = W R⁻¹` written to `q`.
+/// `None` when a pivot is not positive.
+fn cholesky_qr(w: MatRef<'_, f64>, mut q: faer::MatMut<'_, f64>) -> Option<Mat<f64>> {
+    let (n, b) = (w.nrows(), w.ncols());
+    let mut g = Mat::<f64>::zeros(b, b);
+    crate::skinny::at_b(w, w, g.as_mut());
+    let mut r = Mat::<f64>::zeros(b, b);
+    for j in 0..b {
+        let d = g[(j, j)] - (0..j).map(|i| r[(i, j)] * r[(i, j)]).sum::<f64>();
+        if !(d > 0.0) || !d.is_finite() {
+            return None;
+        }
+        let rjj = d.sqrt();
+        r[(j, j)] = rjj;
+        for c in j + 1..b {
+            let v = g[(j, c)] - (0..j).map(|i| r[(i, j)] * r[(i, c)]).sum::<f64>();
+            r[(j, c)] = v / rjj;
+        }
+    }
+    // Column c of Q: (w_c - Σ_{j<c} q_j r[j, c]) / r[c, c].
+    for c in 0..b {
+        let (done, mut rest) = q.rb_mut().split_at_col_mut(c);
+        let qc = rest
+            .rb_mut()
+            .col_mut(0)
+            .try_as_col_major_mut()
+            .unwrap()
+            .as_slice_mut();
+        let wc = w.col(c);
+        for i in 0..n {
+            qc[i] = wc[i];
+        }
+        for j in 0..c {
+            let qj = done.rb().col(j).try_as_col_major().unwrap().as_slice();
+            let f = r[(j, c)];
+            for i in 0..n {
+                qc[i] -= f * qj[i];
+            }
+        }
+        let inv = 1.0 / r[(c, c)];
+        for v in qc.iter_mut() {
+            *v *= inv;
+        }
+    }
+    Some(r)
 }
 
 #[cfg(test)]
