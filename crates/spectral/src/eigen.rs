@@ -320,6 +320,7 @@ fn finish(
     let n = mass.len();
     let k = x.ncols();
     let mut phi = x;
+    let sqrt_m: Vec<f64> = mass.iter().map(|m| m.sqrt()).collect();
     for c in 0..k {
         let col = phi
             .col_mut(c)
@@ -327,53 +328,64 @@ fn finish(
             .unwrap()
             .as_slice_mut();
         for i in 0..n {
-            col[i] /= mass[i].sqrt();
+            col[i] /= sqrt_m[i];
         }
     }
-    let mut lphi = Mat::<f64>::zeros(n, k);
-    matmul_dense(l, phi.as_ref(), lphi.as_mut());
+    // Rayleigh quotients and residuals, `Lφ` four columns at a time.
     let mut values = vec![0.0; k];
     let mut residuals = vec![0.0; k];
-    for c in 0..k {
-        let p = phi.col(c).try_as_col_major().unwrap().as_slice();
-        let lp = lphi.col(c).try_as_col_major().unwrap().as_slice();
-        let norm2: f64 = (0..n).map(|i| mass[i] * p[i] * p[i]).sum();
-        let lam = ((0..n).map(|i| p[i] * lp[i]).sum::<f64>() / norm2).max(0.0);
-        let res2: f64 = (0..n)
-            .map(|i| {
-                let r = lp[i] - lam * mass[i] * p[i];
-                r * r / mass[i]
-            })
-            .sum();
-        values[c] = lam;
-        residuals[c] = res2.sqrt() / norm2.sqrt() / (lam + shift.abs());
+    let mut lphi = Mat::<f64>::zeros(n, 4.min(k));
+    let mut c0 = 0;
+    while c0 < k {
+        let w = 4.min(k - c0);
+        matmul_dense(
+            l,
+            phi.as_ref().subcols(c0, w),
+            lphi.as_mut().subcols_mut(0, w),
+        );
+        for t in 0..w {
+            let c = c0 + t;
+            let p = phi.col(c).try_as_col_major().unwrap().as_slice();
+            let lp = lphi.col(t).try_as_col_major().unwrap().as_slice();
+            let norm2: f64 = (0..n).map(|i| mass[i] * p[i] * p[i]).sum();
+            let lam = ((0..n).map(|i| p[i] * lp[i]).sum::<f64>() / norm2).max(0.0);
+            let res2: f64 = (0..n)
+                .map(|i| {
+                    let r = lp[i] - lam * mass[i] * p[i];
+                    r * r / mass[i]
+                })
+                .sum();
+            values[c] = lam;
+            residuals[c] = res2.sqrt() / norm2.sqrt() / (lam + shift.abs());
+        }
+        c0 += w;
     }
     // Ascending order, stable.
     let mut order: Vec<usize> = (0..k).collect();
     order.sort_by(|&a, &b| values[a].total_cmp(&values[b]).then(a.cmp(&b)));
-    let mut vectors = Mat::<f64>::zeros(n, k);
-    for (dst, &src) in order.iter().enumerate() {
-        let col = phi.col(src).try_as_col_major().unwrap().as_slice();
-        let (imax, _) = col
-            .iter()
-            .enumerate()
-            .fold((0, 0.0f64), |(bi, bv), (i, v)| {
-                if v.abs() > bv {
-                    (i, v.abs())
-                } else {
-                    (bi, bv)
-                }
-            });
-        let sign = if col[imax] < 0.0 { -1.0 } else { 1.0 };
-        let out = vectors
-            .col_mut(dst)
-            .try_as_col_major_mut()
-            .unwrap()
-            .as_slice_mut();
-        for i in 0..n {
-            out[i] = sign * col[i];
-        }
-    }
+    let signs: Vec<f64> = order
+        .iter()
+        .map(|&src| {
+            let col = phi.col(src).try_as_col_major().unwrap().as_slice();
+            let (imax, _) = col
+                .iter()
+                .enumerate()
+                .fold((0, 0.0f64), |(bi, bv), (i, v)| {
+                    if v.abs() > bv {
+                        (i, v.abs())
+                    } else {
+                        (bi, bv)
+                    }
+                });
+            if col[imax] < 0.0 {
+                -1.0
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let mut vectors = Mat::<f64>::with_capacity(n, k);
+    vectors.resize_with(n, k, |i, c| signs[c] * phi[(i, order[c])]);
     let values: Vec<f64> = order.iter().map(|&i| values[i]).collect();
     let residuals: Vec<f64> = order.iter().map(|&i| residuals[i]).collect();
     let worst = residuals.iter().cloned().fold(0.0, f64::max);
@@ -709,29 +721,32 @@ fn block_lanczos(
             for (j, &i) in sel.iter().enumerate() {
                 ysel.col_mut(j).copy_from(y.col(i));
             }
-            let mut x = Mat::<f64>::zeros(n, k);
+            // In the basis itself: the wanted Ritz vectors into columns nl.., then the wanted
+            // locked columns and those moved to the front.
+            replace_by_product(&mut q, nl, act, ysel.as_ref(), par);
+            let mut wanted_locked: Vec<usize> = cand
+                .iter()
+                .filter_map(|&(_, w)| match w {
+                    Ritz::Locked(j) => Some(j),
+                    Ritz::Active(_) => None,
+                })
+                .collect();
+            wanted_locked.sort_unstable();
             let mut values = Vec::with_capacity(k);
-            let mut col = 0;
-            for &(t, w) in &cand {
-                if let Ritz::Locked(j) = w {
-                    x.col_mut(col).copy_from(q.col(j));
-                    values.push(shift + 1.0 / t);
-                    col += 1;
+            let sources = wanted_locked
+                .iter()
+                .map(|&j| (j, locked_theta[j]))
+                .chain(sel.iter().enumerate().map(|(t, &i)| (nl + t, theta[i])));
+            for (col, (src, t)) in sources.enumerate() {
+                if src != col {
+                    let (mut head, tail) = q.as_mut().split_at_col_mut(src);
+                    head.rb_mut().col_mut(col).copy_from(tail.rb().col(0));
                 }
+                values.push(shift + 1.0 / t);
             }
-            for &i in &sel {
-                values.push(shift + 1.0 / theta[i]);
-            }
-            matmul(
-                x.as_mut().subcols_mut(col, sel.len()),
-                Accum::Replace,
-                q.as_ref().subcols(nl, act),
-                ysel.as_ref(),
-                1.0,
-                par,
-            );
+            q.truncate(n, k);
             stats.seconds_rayleigh_ritz += clock.elapsed().as_secs_f64();
-            return Ok((values, x, stats));
+            return Ok((values, q, stats));
         }
         // Predict the operator applications still needed from the geometric convergence of
         // the worst wanted residual since the previous check (thick restarts keep the rate).
@@ -787,15 +802,8 @@ fn block_lanczos(
         for (j, &i) in chosen.iter().enumerate() {
             ykeep.col_mut(j).copy_from(y.col(i));
         }
-        let mut newq = Mat::<f64>::zeros(n, kact);
-        matmul(
-            newq.as_mut(),
-            Accum::Replace,
-            q.as_ref().subcols(nl, act),
-            ykeep.as_ref(),
-            1.0,
-            par,
-        );
+        // The kept Ritz vectors Q[:, nl..p] · Y_keep replace columns nl.. in place.
+        replace_by_product(&mut q, nl, act, ykeep.as_ref(), par);
         // Coupling of the kept vectors to the unprocessed block: G = R · Y_keep[last block].
         let mut g = Mat::<f64>::zeros(b, kact);
         for j in newly_locked.len()..kact {
@@ -807,9 +815,13 @@ fn block_lanczos(
                 g[(r, j)] = v;
             }
         }
-        let tail = q.as_ref().subcols(p, b).to_owned();
-        q.as_mut().subcols_mut(nl, kact).copy_from(&newq);
-        q.as_mut().subcols_mut(nl + kact, b).copy_from(&tail);
+        // The unprocessed block moves down to follow them (columns nl + kact + b ≤ p).
+        {
+            let (mut head, tail) = q.as_mut().split_at_col_mut(p);
+            head.rb_mut()
+                .subcols_mut(nl + kact, b)
+                .copy_from(tail.rb().subcols(0, b));
+        }
         h.fill(0.0);
         let keep = nl + kact;
         for (j, &i) in chosen.iter().enumerate() {
@@ -828,6 +840,34 @@ fn block_lanczos(
         lo = nl;
         check_at = blocks_needed.map_or(m, |nb| (p + nb * b).min(m));
         stats.seconds_rayleigh_ritz += clock.elapsed().as_secs_f64();
+    }
+}
+
+/// Rows per panel of [`replace_by_product`].
+const RESTART_PANEL: usize = 256;
+
+/// `Q[:, first..first + y.ncols()] = Q[:, first..first + width] · y` in place (`y` is
+/// `width × r`, `r ≤ width`), one row panel at a time: no `n × r` temporary.
+fn replace_by_product(q: &mut Mat<f64>, first: usize, width: usize, y: MatRef<'_, f64>, par: Par) {
+    let (n, r) = (q.nrows(), y.ncols());
+    assert!(y.nrows() == width && r <= width && first + width <= q.ncols());
+    let mut panel = Mat::<f64>::zeros(RESTART_PANEL.min(n), r);
+    let mut i0 = 0;
+    while i0 < n {
+        let rows = RESTART_PANEL.min(n - i0);
+        let mut pm = panel.as_mut().subrows_mut(0, rows);
+        matmul(
+            pm.rb_mut(),
+            Accum::Replace,
+            q.as_ref().submatrix(i0, first, rows, width),
+            y,
+            1.0,
+            par,
+        );
+        q.as_mut()
+            .submatrix_mut(i0, first, rows, r)
+            .copy_from(pm.rb());
+        i0 += rows;
     }
 }
 

@@ -4,6 +4,7 @@
 //! Matrices are faer [`SparseColMat<usize, f64>`] in compressed-column form with sorted row
 //! indices. Symmetric matrices store **both** triangles.
 
+use faer::reborrow::ReborrowMut;
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{MatMut, MatRef};
 
@@ -117,30 +118,77 @@ pub fn matvec(a: &SparseMatrix, x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// `Y = A·X` for a dense block `X` (`n × b`), written into `Y` (`n × b`).
+/// `Y = A·X` for a dense block `X` (`n × b`), written into `Y` (`n × b`). Column-major
+/// blocks are processed four columns per pass over `A` (each entry accumulated in the same
+/// order as [`matvec`] of its column).
 pub fn matmul_dense(a: &SparseMatrix, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {
     let n = a.ncols();
+    let nr = a.nrows();
     assert_eq!(x.nrows(), n);
-    assert_eq!(y.nrows(), a.nrows());
+    assert_eq!(y.nrows(), nr);
     assert_eq!(x.ncols(), y.ncols());
     let (sym, val) = a.parts();
     let cp = sym.col_ptr();
     let ri = sym.row_idx();
-    for c in 0..x.ncols() {
-        let xc = x.col(c);
-        let mut yc = y.as_mut().col_mut(c);
-        for r in 0..yc.nrows() {
-            yc[r] = 0.0;
-        }
-        for j in 0..n {
-            let xj = xc[j];
-            if xj == 0.0 {
-                continue;
+    let nnz = cp[n];
+    let (ri, val) = (&ri[..nnz], &val[..nnz]);
+    let mut c0 = 0;
+    while c0 < x.ncols() {
+        let w = if x.ncols() - c0 >= 4 { 4 } else { 1 };
+        let xs: Option<Vec<&[f64]>> = (c0..c0 + w)
+            .map(|c| x.col(c).try_as_col_major().map(|v| v.as_slice()))
+            .collect();
+        let ys = y.rb_mut().subcols_mut(c0, w);
+        match (w, xs) {
+            (4, Some(xs)) if ys.row_stride() == 1 => {
+                let [x0, x1, x2, x3] = [xs[0], xs[1], xs[2], xs[3]];
+                let (mut y01, mut y23) = ys.split_at_col_mut(2);
+                let (mut ya, mut yb) = y01.rb_mut().split_at_col_mut(1);
+                let (mut yc, mut yd) = y23.rb_mut().split_at_col_mut(1);
+                let col = |m: &mut MatMut<'_, f64>| -> *mut f64 { m.as_ptr_mut() };
+                let (p0, p1, p2, p3) = (col(&mut ya), col(&mut yb), col(&mut yc), col(&mut yd));
+                assert!(ri.iter().all(|&r| r < nr));
+                // SAFETY: the four column pointers are distinct columns of `y` with unit row
+                // stride and `nr` rows; every row index is below `nr` (asserted).
+                unsafe {
+                    for i in 0..nr {
+                        *p0.add(i) = 0.0;
+                        *p1.add(i) = 0.0;
+                        *p2.add(i) = 0.0;
+                        *p3.add(i) = 0.0;
+                    }
+                    for j in 0..n {
+                        let xj = [x0[j], x1[j], x2[j], x3[j]];
+                        for p in cp[j]..cp[j + 1] {
+                            let (r, v) = (*ri.get_unchecked(p), *val.get_unchecked(p));
+                            *p0.add(r) += v * xj[0];
+                            *p1.add(r) += v * xj[1];
+                            *p2.add(r) += v * xj[2];
+                            *p3.add(r) += v * xj[3];
+                        }
+                    }
+                }
             }
-            for p in cp[j]..cp[j + 1] {
-                yc[ri[p]] += val[p] * xj;
+            _ => {
+                for c in c0..c0 + w {
+                    let xc = x.col(c);
+                    let mut yc = y.rb_mut().col_mut(c);
+                    for r in 0..nr {
+                        yc[r] = 0.0;
+                    }
+                    for j in 0..n {
+                        let xj = xc[j];
+                        if xj == 0.0 {
+                            continue;
+                        }
+                        for p in cp[j]..cp[j + 1] {
+                            yc[ri[p]] += val[p] * xj;
+                        }
+                    }
+                }
             }
         }
+        c0 += w;
     }
 }
 
@@ -234,11 +282,15 @@ mod tests {
             let e: f64 = (0..4).map(|j| dense[(i, j)] * x[j]).sum();
             assert!((e - y[i]).abs() < 1e-12);
         }
-        let xm = faer::Mat::from_fn(4, 2, |i, c| x[i] * (c as f64 + 1.0));
-        let mut ym = faer::Mat::zeros(4, 2);
-        matmul_dense(&a, xm.as_ref(), ym.as_mut());
-        for i in 0..4 {
-            assert!((ym[(i, 1)] - 2.0 * y[i]).abs() < 1e-12);
+        for b in [2usize, 6] {
+            let xm = faer::Mat::from_fn(4, b, |i, c| x[i] * (c as f64 + 1.0));
+            let mut ym = faer::Mat::from_fn(4, b, |_, _| f64::NAN);
+            matmul_dense(&a, xm.as_ref(), ym.as_mut());
+            for i in 0..4 {
+                for c in 0..b {
+                    assert!((ym[(i, c)] - (c as f64 + 1.0) * y[i]).abs() < 1e-12);
+                }
+            }
         }
     }
 }
