@@ -159,7 +159,7 @@ pub fn solve_rate(l: &bodymark_spectral::sparse::SparseMatrix, m: &[f64]) {
         for b in [1usize, 4, 8, 16, 32, 64] {
             let x0 = faer::Mat::<f64>::from_fn(n, b, |i, j| ((i * 7 + j * 13) % 17) as f64);
             let mut x = x0.clone();
-            let reps = 256 / b;
+            let reps = 4096 / b; // ≥ 0.4 s per width: the CPU clock ticks in ms
             let mut total = 0.0;
             for _ in 0..reps {
                 x.copy_from(&x0);

@@ -14,7 +14,7 @@ use faer::sparse::linalg::cholesky::{
     SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::linalg::SupernodalThreshold;
-use faer::{Conj, MatMut, Par, Side};
+use faer::{Conj, MatMut, MatRef, Par, Side};
 use std::sync::Arc;
 
 /// Layout of the Cholesky factor.
@@ -58,6 +58,8 @@ struct SolvePlan {
     rows: Vec<u32>,
     fwd: Vec<u32>,
     val_len: usize,
+    /// Widest column group.
+    max_width: usize,
 }
 
 impl SolvePlan {
@@ -112,11 +114,13 @@ impl SolvePlan {
             val_len = val_len.max(nd.val + (w + len) * w);
         }
         assert!(val_len <= sym.len_val());
+        let max_width = nodes.iter().map(|nd| nd.width as usize).max().unwrap_or(0);
         SolvePlan {
             nodes,
             rows,
             fwd,
             val_len,
+            max_width,
         }
     }
 }
@@ -275,6 +279,77 @@ impl SparseCholesky {
         }
     }
 
+    /// `dst = D A⁻¹ D src` for a diagonal `D = diag(d)` and a block of right-hand sides
+    /// (`n × b`, column-major), the scaling fused into the permutation passes of the solve
+    /// (bit-identical to scaling, solving in place and scaling again).
+    ///
+    /// # Panics
+    /// If the shapes do not match the matrix order or each other, or a block is not
+    /// column-major.
+    pub fn solve_scaled(&self, src: MatRef<'_, f64>, dst: MatMut<'_, f64>, d: &[f64]) {
+        let n = self.dim();
+        assert!(src.nrows() == n && dst.nrows() == n && d.len() == n);
+        assert_eq!(
+            src.ncols(),
+            dst.ncols(),
+            "one solution column per right-hand side"
+        );
+        let mut dst = dst;
+        let mut c0 = 0;
+        while c0 < src.ncols() {
+            let left = src.ncols() - c0;
+            let w = [16, 8, 4, 2, 1].into_iter().find(|&w| w <= left).unwrap();
+            let (s, t) = (src.subcols(c0, w), dst.rb_mut().subcols_mut(c0, w));
+            match w {
+                16 => self.solve_group_scaled::<16>(s, t, d),
+                8 => self.solve_group_scaled::<8>(s, t, d),
+                4 => self.solve_group_scaled::<4>(s, t, d),
+                2 => self.solve_group_scaled::<2>(s, t, d),
+                _ => self.solve_group_scaled::<1>(s, t, d),
+            }
+            c0 += w;
+        }
+    }
+
+    fn solve_group_scaled<const B: usize>(
+        &self,
+        src: MatRef<'_, f64>,
+        mut dst: MatMut<'_, f64>,
+        d: &[f64],
+    ) {
+        let plan = &*self.pattern.plan;
+        let n = plan.fwd.len();
+        let cols: [&[f64]; B] = std::array::from_fn(|c| {
+            &src.col(c)
+                .try_as_col_major()
+                .expect("column-major right-hand sides")
+                .as_slice()[..n]
+        });
+        let d = &d[..n];
+        let mut x: Vec<[f64; B]> = plan
+            .fwd
+            .iter()
+            .map(|&i| {
+                let i = i as usize;
+                std::array::from_fn(|c| d[i] * cols[c][i])
+            })
+            .collect();
+        self.solve_permuted(&mut x);
+        for c in 0..B {
+            let col = dst
+                .rb_mut()
+                .col_mut(c)
+                .try_as_col_major_mut()
+                .expect("column-major solutions")
+                .as_slice_mut();
+            let col = &mut col[..n];
+            for (k, &i) in plan.fwd.iter().enumerate() {
+                let i = i as usize;
+                col[i] = x[k][c] * d[i];
+            }
+        }
+    }
+
     /// Solve `A x = b` in place for one right-hand side.
     ///
     /// # Panics
@@ -390,7 +465,30 @@ fn solve_kernel<const B: usize>(plan: &SolvePlan, val: &[f64], x: &mut [[f64; B]
                 }
                 continue;
             }
-            for q in 0..len {
+            // Four pattern rows at a time share the loads of the node's solved rows (each
+            // row's dot still summed over the columns in order).
+            let mut q = 0;
+            while q + 4 <= len {
+                let mut acc = [[0.0f64; B]; 4];
+                for j in 0..w {
+                    let lj = vals.add(j * nr + q);
+                    let xj = &*xp.add(s0 + j);
+                    for (t, a) in acc.iter_mut().enumerate() {
+                        let l = *lj.add(t);
+                        for c in 0..B {
+                            a[c] += l * xj[c];
+                        }
+                    }
+                }
+                for (t, a) in acc.iter().enumerate() {
+                    let xr = &mut *xp.add(*pat.get_unchecked(q + t) as usize);
+                    for c in 0..B {
+                        xr[c] -= a[c];
+                    }
+                }
+                q += 4;
+            }
+            while q < len {
                 let mut acc = [0.0f64; B];
                 for j in 0..w {
                     let l = *vals.add(j * nr + q);
@@ -403,12 +501,54 @@ fn solve_kernel<const B: usize>(plan: &SolvePlan, val: &[f64], x: &mut [[f64; B]
                 for c in 0..B {
                     xr[c] -= acc[c];
                 }
+                q += 1;
             }
         }
+        let mut off = vec![[0.0f64; B]; plan.max_width];
         for nd in plan.nodes.iter().rev() {
             let (s0, w, len) = (nd.start as usize, nd.width as usize, nd.len as usize);
             let nr = w + len;
             let pat = rows.get_unchecked(nd.pat as usize..nd.pat as usize + len);
+            if w >= 4 {
+                // Wide group: the pattern-row dots of four columns at a time (one gather of
+                // each pattern row for all four), then the dense triangle.
+                let mut j0 = 0;
+                while j0 < w {
+                    let jc = if w - j0 >= 4 { 4 } else { 1 };
+                    let mut acc = [[0.0f64; B]; 4];
+                    let l0 = val.as_ptr().add(nd.val + j0 * nr + w);
+                    for q in 0..len {
+                        let xr = &*xp.add(*pat.get_unchecked(q) as usize);
+                        for (t, a) in acc.iter_mut().enumerate().take(jc) {
+                            let l = *l0.add(t * nr + q);
+                            for c in 0..B {
+                                a[c] += l * xr[c];
+                            }
+                        }
+                    }
+                    for t in 0..jc {
+                        *off.get_unchecked_mut(j0 + t) = acc[t];
+                    }
+                    j0 += jc;
+                }
+                for j in (0..w).rev() {
+                    let col = val.get_unchecked(nd.val + j * nr..nd.val + (j + 1) * nr);
+                    let mut acc = *off.get_unchecked(j);
+                    for i in j + 1..w {
+                        let l = *col.get_unchecked(i);
+                        let xi = &*xp.add(s0 + i);
+                        for c in 0..B {
+                            acc[c] += l * xi[c];
+                        }
+                    }
+                    let d = *col.get_unchecked(j);
+                    let xj = &mut *xp.add(s0 + j);
+                    for c in 0..B {
+                        xj[c] = (xj[c] - acc[c]) / d;
+                    }
+                }
+                continue;
+            }
             for j in (0..w).rev() {
                 let col = val.get_unchecked(nd.val + j * nr..nd.val + (j + 1) * nr);
                 // Four partial sums break the dependency chain of the dot product.
@@ -516,6 +656,25 @@ mod tests {
                 chol.solve_in_place_faer(y.as_mut());
                 let scale = y.norm_max();
                 assert!((&x - &y).norm_max() < 1e-12 * scale, "{kind:?} b = {b}");
+                let d: Vec<f64> = (0..n).map(|i| 0.5 + (i % 7) as f64 * 0.25).collect();
+                let mut scaled = rhs.clone();
+                for c in 0..b {
+                    for i in 0..n {
+                        scaled[(i, c)] *= d[i];
+                    }
+                }
+                chol.solve_in_place(scaled.as_mut());
+                for c in 0..b {
+                    for i in 0..n {
+                        scaled[(i, c)] *= d[i];
+                    }
+                }
+                let mut z = faer::Mat::<f64>::zeros(n, b);
+                chol.solve_scaled(rhs.as_ref(), z.as_mut(), &d);
+                assert!(
+                    z == scaled,
+                    "{kind:?} b = {b}: fused scaling is not bit-identical"
+                );
                 if b == 1 {
                     let mut v: Vec<f64> = (0..n).map(|i| rhs[(i, 0)]).collect();
                     chol.solve_vec_in_place(&mut v);

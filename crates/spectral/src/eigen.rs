@@ -558,24 +558,11 @@ fn block_lanczos(
             let kcur = p + b; // columns in the basis, the last block unprocessed
                               // W = S A⁻¹ S Q_last.
             let clock = std::time::Instant::now();
-            for c in 0..b {
-                let src = q.col(p + c).try_as_col_major().unwrap().as_slice();
-                let dst = w.col_mut(c).try_as_col_major_mut().unwrap().as_slice_mut();
-                for i in 0..n {
-                    dst[i] = s[i] * src[i];
-                }
-            }
-            chol.solve_in_place(w.as_mut());
-            for c in 0..b {
-                let dst = w.col_mut(c).try_as_col_major_mut().unwrap().as_slice_mut();
-                for i in 0..n {
-                    dst[i] *= s[i];
-                }
-            }
+            chol.solve_scaled(q.as_ref().subcols(p, b), w.as_mut(), s);
             stats.operator_applications += b;
             stats.seconds_solve += clock.elapsed().as_secs_f64();
             let clock = std::time::Instant::now();
-            let norms0: Vec<f64> = (0..b).map(|c| w.col(c).norm_l2()).collect();
+            let norms0: Vec<f64> = (0..b).map(|c| col_norm(w.as_ref(), c)).collect();
             // (1) Local block recurrence: subtract the known couplings of the current block to
             // earlier columns (the previous block, or all kept Ritz vectors after a restart).
             if p > lo {
@@ -602,12 +589,12 @@ fn block_lanczos(
             // one only for columns whose norm dropped a lot (Daniel, Gragg, Kaufman & Stewart
             // 1976 criterion, η = 1/√2).
             let basis = q.as_ref().subcols(0, kcur);
-            let before: Vec<f64> = (0..b).map(|c| w.col(c).norm_l2()).collect();
+            let before: Vec<f64> = (0..b).map(|c| col_norm(w.as_ref(), c)).collect();
             let mut c1 = coef.as_mut().subrows_mut(0, kcur);
             gram(c1.rb_mut(), basis, w.as_ref(), par);
             sub_product(w.as_mut(), basis, c1.rb(), par);
-            let again =
-                (0..b).any(|c| w.col(c).norm_l2() < std::f64::consts::FRAC_1_SQRT_2 * before[c]);
+            let again = (0..b)
+                .any(|c| col_norm(w.as_ref(), c) < std::f64::consts::FRAC_1_SQRT_2 * before[c]);
             if again {
                 stats.second_passes += 1;
                 let mut c2 = coef2.as_mut().subrows_mut(0, kcur);
@@ -843,6 +830,24 @@ fn block_lanczos(
     }
 }
 
+/// Euclidean norm of column `c` of a column-major block: a plain sum of squares in four
+/// lanes (Lanczos vectors are far from overflow; faer's `norm_l2` rescales to avoid it and is
+/// several times slower).
+fn col_norm(w: MatRef<'_, f64>, c: usize) -> f64 {
+    let v = w.col(c).try_as_col_major().unwrap().as_slice();
+    let mut acc = [0.0f64; 4];
+    let mut chunks = v.chunks_exact(4);
+    for ch in &mut chunks {
+        for t in 0..4 {
+            acc[t] += ch[t] * ch[t];
+        }
+    }
+    for (t, x) in chunks.remainder().iter().enumerate() {
+        acc[t] += x * x;
+    }
+    ((acc[0] + acc[2]) + (acc[1] + acc[3])).sqrt()
+}
+
 /// Rows per panel of [`replace_by_product`].
 const RESTART_PANEL: usize = 256;
 
@@ -1026,10 +1031,8 @@ fn cholesky_qr(w: MatRef<'_, f64>, mut q: faer::MatMut<'_, f64>) -> Option<Mat<f
             .try_as_col_major_mut()
             .unwrap()
             .as_slice_mut();
-        let wc = w.col(c);
-        for i in 0..n {
-            qc[i] = wc[i];
-        }
+        let wc = w.col(c).try_as_col_major().unwrap().as_slice();
+        qc[..n].copy_from_slice(&wc[..n]);
         for j in 0..c {
             let qj = done.rb().col(j).try_as_col_major().unwrap().as_slice();
             let f = r[(j, c)];
