@@ -777,7 +777,7 @@ fn block_lanczos(
         // Kept Ritz vectors: the newly locked first, then the others by decreasing θ.
         let mut chosen = newly_locked.clone();
         for i in (0..act).rev() {
-            if chosen.len() == kact {
+            if chosen.len() >= kact {
                 break;
             }
             if !newly_locked.contains(&i) {
@@ -802,12 +802,14 @@ fn block_lanczos(
                 g[(r, j)] = v;
             }
         }
-        // The unprocessed block moves down to follow them (columns nl + kact + b ≤ p).
-        {
-            let (mut head, tail) = q.as_mut().split_at_col_mut(p);
-            head.rb_mut()
-                .subcols_mut(nl + kact, b)
-                .copy_from(tail.rb().subcols(0, b));
+        // The unprocessed block moves down to follow them, column by column in ascending order
+        // (the ranges overlap when more vectors were newly locked than were to be kept).
+        for c in 0..b {
+            let (dst, src) = (nl + kact + c, p + c);
+            if dst < src {
+                let (mut head, tail) = q.as_mut().split_at_col_mut(src);
+                head.rb_mut().col_mut(dst).copy_from(tail.rb().col(0));
+            }
         }
         h.fill(0.0);
         let keep = nl + kact;
