@@ -523,7 +523,8 @@ fn block_lanczos(
             format!("basis of {m} cannot hold {k} pairs with block {b}"),
         ));
     }
-    let cap = m + 2 * b;
+    // Room for the unprocessed block, the next one, and an extension of the last cycle.
+    let cap = m + (2 + EXTEND_BLOCKS) * b;
     let mut q = Mat::<f64>::zeros(n, cap);
     let mut h = Mat::<f64>::zeros(cap, cap);
     let mut rng = Rng(options.seed);
@@ -753,6 +754,17 @@ fn block_lanczos(
             stats.seconds_rayleigh_ritz += clock.elapsed().as_secs_f64();
             continue;
         }
+        let extend = blocks_needed
+            .filter(|&nb| p + nb * b <= m + EXTEND_BLOCKS * b && n >= EXTEND_ROWS_PER_COLUMN * p);
+        if let Some(nb) = extend {
+            // The basis is full but convergence is predicted within a few blocks: grow it past
+            // `m` instead of paying for a restart (its Krylov space contains the restarted
+            // one, so convergence is no slower). Only for tall bases, where the restart
+            // product (∝ n·p²) outweighs the larger dense eigenproblems that follow (∝ p³).
+            check_at = p + nb * b;
+            stats.seconds_rayleigh_ritz += clock.elapsed().as_secs_f64();
+            continue;
+        }
         if stats.restarts >= options.max_restarts {
             return Err(Error::NotConverged {
                 converged,
@@ -849,6 +861,17 @@ fn col_norm(w: MatRef<'_, f64>, c: usize) -> f64 {
     }
     ((acc[0] + acc[2]) + (acc[1] + acc[3])).sqrt()
 }
+
+/// Blocks by which a full basis may grow when the convergence rate predicts that this many
+/// more suffice (instead of a thick restart). On blob-7k at k = 100 the third cycle ends at
+/// 94/100 converged, worst Ritz residual 7e-10 (tolerance 1e-10), two blocks from convergence;
+/// growing the basis instead of restarting saved about 10 ms of 200 there (2-core EPYC, under
+/// load), but cost about 2 ms on blob-2k, where the dense Rayleigh–Ritz work dominates.
+const EXTEND_BLOCKS: usize = 3;
+
+/// Rows per basis column from which the basis is grown rather than restarted (blob-7k at
+/// k = 100 has 32, blob-2k 9).
+const EXTEND_ROWS_PER_COLUMN: usize = 16;
 
 /// Rows per panel of [`replace_by_product`].
 const RESTART_PANEL: usize = 256;
