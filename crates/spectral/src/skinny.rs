@@ -63,11 +63,46 @@ mod simd {
         (a[0] + a[2]) + (a[1] + a[3])
     }
 
-    /// 2 × 4 tiles of `q` and `w` columns, 4 rows per step.
+    /// One `TJ × 4` tile of `c = qᵀ w`: `TJ` columns of `q` (from `qs`) against 4 columns
+    /// of `w`, 4 rows per step; each entry is summed in four lanes, then [`hsum`], then the
+    /// tail rows (the same order for every tile shape). The `TJ` `q` vectors stay in registers
+    /// while the `w` vectors are loaded one at a time: `4·TJ` accumulators + `TJ` + 1 ≤ 16.
+    #[inline(always)]
+    unsafe fn at_b_tile<const TJ: usize>(
+        qs: [*const f64; TJ],
+        ws: [*const f64; 4],
+        n: usize,
+    ) -> [[f64; 4]; TJ] {
+        let nv = n / 4 * 4;
+        let mut acc = [[_mm256_setzero_pd(); 4]; TJ];
+        let mut i = 0;
+        while i < nv {
+            let qv: [__m256d; TJ] = std::array::from_fn(|a| _mm256_loadu_pd(qs[a].add(i)));
+            for t in 0..4 {
+                let wv = _mm256_loadu_pd(ws[t].add(i));
+                for a in 0..TJ {
+                    acc[a][t] = _mm256_fmadd_pd(qv[a], wv, acc[a][t]);
+                }
+            }
+            i += 4;
+        }
+        let mut out = [[0.0; 4]; TJ];
+        for a in 0..TJ {
+            for t in 0..4 {
+                let mut s = hsum(acc[a][t]);
+                for r in nv..n {
+                    s += *qs[a].add(r) * *ws[t].add(r);
+                }
+                out[a][t] = s;
+            }
+        }
+        out
+    }
+
+    /// 3 × 4 tiles of `q` and `w` columns (12 accumulators, 7 loads per 12 FMAs); 1 × 4 tiles
+    /// for the last `q` columns, single entries for the last `w` columns.
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn at_b(q: MatRef<'_, f64>, w: MatRef<'_, f64>, mut c: MatMut<'_, f64>) {
-        const TJ: usize = 2;
-        const T: usize = 4;
         let (n, k, b) = (q.nrows(), q.ncols(), w.ncols());
         let nv = n / 4 * 4;
         let (qp, qcs) = (q.as_ptr(), q.col_stride());
@@ -76,62 +111,45 @@ mod simd {
         let wcol = |j: usize| wp.offset(j as isize * wcs);
         let mut c0 = 0;
         while c0 < b {
-            let tc = T.min(b - c0);
+            let tc = 4.min(b - c0);
             let mut j0 = 0;
             while j0 < k {
-                let tj = TJ.min(k - j0);
-                if tj == TJ && tc == T {
-                    let qs: [*const f64; TJ] = [qcol(j0), qcol(j0 + 1)];
-                    let ws: [*const f64; T] = [wcol(c0), wcol(c0 + 1), wcol(c0 + 2), wcol(c0 + 3)];
-                    let mut acc = [[_mm256_setzero_pd(); T]; TJ];
-                    let mut i = 0;
-                    while i < nv {
-                        let wv = [
-                            _mm256_loadu_pd(ws[0].add(i)),
-                            _mm256_loadu_pd(ws[1].add(i)),
-                            _mm256_loadu_pd(ws[2].add(i)),
-                            _mm256_loadu_pd(ws[3].add(i)),
-                        ];
-                        for a in 0..TJ {
-                            let qv = _mm256_loadu_pd(qs[a].add(i));
-                            for t in 0..T {
-                                acc[a][t] = _mm256_fmadd_pd(qv, wv[t], acc[a][t]);
-                            }
-                        }
-                        i += 4;
-                    }
-                    for a in 0..TJ {
-                        for t in 0..T {
-                            let mut s = hsum(acc[a][t]);
-                            for r in nv..n {
-                                s += *qs[a].add(r) * *ws[t].add(r);
-                            }
-                            c[(j0 + a, c0 + t)] = s;
+                if tc == 4 {
+                    let ws = std::array::from_fn(|t| wcol(c0 + t));
+                    let (tj, out) = if k - j0 >= 3 {
+                        let o = at_b_tile::<3>(std::array::from_fn(|a| qcol(j0 + a)), ws, n);
+                        (3, o.to_vec())
+                    } else {
+                        (1, at_b_tile::<1>([qcol(j0)], ws, n).to_vec())
+                    };
+                    for (a, row) in out.iter().enumerate() {
+                        for t in 0..4 {
+                            c[(j0 + a, c0 + t)] = row[t];
                         }
                     }
+                    j0 += tj;
                 } else {
-                    for a in 0..tj {
-                        for t in 0..tc {
-                            let (qa, wt) = (qcol(j0 + a), wcol(c0 + t));
-                            let mut acc = _mm256_setzero_pd();
-                            let mut i = 0;
-                            while i < nv {
-                                acc = _mm256_fmadd_pd(
-                                    _mm256_loadu_pd(qa.add(i)),
-                                    _mm256_loadu_pd(wt.add(i)),
-                                    acc,
-                                );
-                                i += 4;
-                            }
-                            let mut s = hsum(acc);
-                            for r in nv..n {
-                                s += *qa.add(r) * *wt.add(r);
-                            }
-                            c[(j0 + a, c0 + t)] = s;
+                    let qa = qcol(j0);
+                    for t in 0..tc {
+                        let wt = wcol(c0 + t);
+                        let mut acc = _mm256_setzero_pd();
+                        let mut i = 0;
+                        while i < nv {
+                            acc = _mm256_fmadd_pd(
+                                _mm256_loadu_pd(qa.add(i)),
+                                _mm256_loadu_pd(wt.add(i)),
+                                acc,
+                            );
+                            i += 4;
                         }
+                        let mut s = hsum(acc);
+                        for r in nv..n {
+                            s += *qa.add(r) * *wt.add(r);
+                        }
+                        c[(j0, c0 + t)] = s;
                     }
+                    j0 += 1;
                 }
-                j0 += tj;
             }
             c0 += tc;
         }
