@@ -577,14 +577,7 @@ fn block_lanczos(
             // (2) The diagonal block A = Q_jᵀ W.
             let qj = q.as_ref().subcols(p, b);
             let mut diag_blk = Mat::<f64>::zeros(b, b);
-            matmul(
-                diag_blk.as_mut(),
-                Accum::Replace,
-                qj.transpose(),
-                w.as_ref(),
-                1.0,
-                par,
-            );
+            gram(diag_blk.as_mut(), qj, w.as_ref(), par);
             sub_product(w.as_mut(), qj, diag_blk.as_ref(), par);
             // (3) One global classical Gram–Schmidt pass against the whole basis, and a second
             // one only for columns whose norm dropped a lot (Daniel, Gragg, Kaufman & Stewart
@@ -1067,7 +1060,7 @@ fn cholesky_qr2(w: MatRef<'_, f64>) -> Option<(Mat<f64>, Mat<f64>)> {
 /// One Cholesky QR step: `R = chol(WᵀW)` (upper triangular) and `Q = W R⁻¹` written to `q`.
 /// `None` when a pivot is not positive.
 fn cholesky_qr(w: MatRef<'_, f64>, mut q: faer::MatMut<'_, f64>) -> Option<Mat<f64>> {
-    let (n, b) = (w.nrows(), w.ncols());
+    let b = w.ncols();
     let mut g = Mat::<f64>::zeros(b, b);
     crate::skinny::at_b(w, w, g.as_mut());
     let mut r = Mat::<f64>::zeros(b, b);
@@ -1083,29 +1076,9 @@ fn cholesky_qr(w: MatRef<'_, f64>, mut q: faer::MatMut<'_, f64>) -> Option<Mat<f
             r[(j, c)] = v / rjj;
         }
     }
-    // Column c of Q: (w_c - Σ_{j<c} q_j r[j, c]) / r[c, c].
-    for c in 0..b {
-        let (done, mut rest) = q.rb_mut().split_at_col_mut(c);
-        let qc = rest
-            .rb_mut()
-            .col_mut(0)
-            .try_as_col_major_mut()
-            .unwrap()
-            .as_slice_mut();
-        let wc = w.col(c).try_as_col_major().unwrap().as_slice();
-        qc[..n].copy_from_slice(&wc[..n]);
-        for j in 0..c {
-            let qj = done.rb().col(j).try_as_col_major().unwrap().as_slice();
-            let f = r[(j, c)];
-            for i in 0..n {
-                qc[i] -= f * qj[i];
-            }
-        }
-        let inv = 1.0 / r[(c, c)];
-        for v in qc.iter_mut() {
-            *v *= inv;
-        }
-    }
+    // Column c of Q: (w_c - Σ_{j<c} q_j r[j, c]) / r[c, c], all columns in one row pass.
+    let inv: Vec<f64> = (0..b).map(|c| 1.0 / r[(c, c)]).collect();
+    crate::skinny::right_solve_upper(w, r.as_ref(), &inv, q.rb_mut());
     Some(r)
 }
 

@@ -50,6 +50,45 @@ pub fn sub_a_b(w: MatMut<'_, f64>, q: MatRef<'_, f64>, c: MatRef<'_, f64>) {
     faer::linalg::matmul::matmul(w, Accum::Add, q, c, -1.0, Par::Seq);
 }
 
+/// `q = w r⁻¹` for an upper triangular `r` (`b × b`, positive diagonal) given by its strict
+/// upper part and the reciprocals `inv` of its diagonal: column `c` of `q` is
+/// `(w_c - Σ_{j<c} q_j r[j, c]) · inv[c]`. All `b` columns are carried through the substitution
+/// four rows at a time (one pass over `w` and `q` instead of `b(b-1)/2` column updates).
+///
+/// # Panics
+/// On mismatched shapes.
+pub fn right_solve_upper(w: MatRef<'_, f64>, r: MatRef<'_, f64>, inv: &[f64], q: MatMut<'_, f64>) {
+    let (n, b) = (w.nrows(), w.ncols());
+    assert!(q.nrows() == n && q.ncols() == b && r.nrows() == b && r.ncols() == b);
+    assert_eq!(inv.len(), b);
+    #[cfg(target_arch = "x86_64")]
+    if simd_applies(n, w.row_stride(), q.row_stride()) {
+        macro_rules! go {
+            ($($bb:literal)*) => {
+                match b {
+                    $($bb => {
+                        // SAFETY: AVX2 and FMA present (checked), unit row strides.
+                        unsafe { simd::right_solve_upper::<$bb>(w, r, inv, q) };
+                        return;
+                    })*
+                    _ => {}
+                }
+            };
+        }
+        go!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
+    }
+    let mut q = q;
+    for i in 0..n {
+        for c in 0..b {
+            let mut x = w[(i, c)];
+            for j in 0..c {
+                x = (-q[(i, j)]).mul_add(r[(j, c)], x);
+            }
+            q[(i, c)] = x * inv[c];
+        }
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 mod simd {
     use super::*;
@@ -237,6 +276,45 @@ mod simd {
         }
         let _ = &mut w;
     }
+
+    /// [`super::right_solve_upper`] for `B` columns, four rows per step in `B` registers.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn right_solve_upper<const B: usize>(
+        w: MatRef<'_, f64>,
+        r: MatRef<'_, f64>,
+        inv: &[f64],
+        q: MatMut<'_, f64>,
+    ) {
+        let n = w.nrows();
+        let nv = n / 4 * 4;
+        let rr: [[f64; B]; B] = std::array::from_fn(|j| std::array::from_fn(|c| r[(j, c)]));
+        let (wp, wcs) = (w.as_ptr(), w.col_stride());
+        let (qp, qcs) = (q.as_ptr_mut(), q.col_stride());
+        let mut i = 0;
+        while i < nv {
+            let mut x: [__m256d; B] =
+                std::array::from_fn(|c| _mm256_loadu_pd(wp.offset(c as isize * wcs).add(i)));
+            for c in 0..B {
+                for j in 0..c {
+                    x[c] = _mm256_fnmadd_pd(x[j], _mm256_set1_pd(rr[j][c]), x[c]);
+                }
+                x[c] = _mm256_mul_pd(x[c], _mm256_set1_pd(inv[c]));
+                _mm256_storeu_pd(qp.offset(c as isize * qcs).add(i), x[c]);
+            }
+            i += 4;
+        }
+        for i in nv..n {
+            let mut x = [0.0f64; B];
+            for c in 0..B {
+                let mut v = *wp.offset(c as isize * wcs).add(i);
+                for j in 0..c {
+                    v = (-x[j]).mul_add(rr[j][c], v);
+                }
+                x[c] = v * inv[c];
+                *qp.offset(c as isize * qcs).add(i) = x[c];
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -286,6 +364,24 @@ mod tests {
                 (&w - &w_ref).norm_max() < 1e-12 * n as f64,
                 "W - QC {n}×{k}×{b}"
             );
+        }
+        // q = w r⁻¹ against the scalar definition.
+        for &(n, b) in &[(1usize, 1usize), (37, 5), (1001, 8), (64, 16), (30, 17)] {
+            let w = Mat::<f64>::from_fn(n, b, |i, j| ((i * 3 + j * 5) % 11) as f64 / 11.0 - 0.5);
+            let r = Mat::<f64>::from_fn(b, b, |i, j| {
+                if i == j {
+                    1.0 + 0.1 * i as f64
+                } else if i < j {
+                    0.01 * (i + 2 * j) as f64
+                } else {
+                    0.0
+                }
+            });
+            let inv: Vec<f64> = (0..b).map(|c| 1.0 / r[(c, c)]).collect();
+            let mut q = Mat::<f64>::zeros(n, b);
+            right_solve_upper(w.as_ref(), r.as_ref(), &inv, q.as_mut());
+            let back = &q * &r;
+            assert!((&back - &w).norm_max() < 1e-12, "W R⁻¹ {n}×{b}");
         }
         // Views with a column stride larger than the number of rows.
         let big = Mat::<f64>::from_fn(50, 30, |i, j| (i as f64 - j as f64) / 50.0);
