@@ -332,6 +332,7 @@ fn finish(
         }
     }
     // Rayleigh quotients and residuals, `Lφ` four columns at a time.
+    let inv_m: Vec<f64> = mass.iter().map(|m| 1.0 / m).collect();
     let mut values = vec![0.0; k];
     let mut residuals = vec![0.0; k];
     let mut lphi = Mat::<f64>::zeros(n, 4.min(k));
@@ -347,14 +348,12 @@ fn finish(
             let c = c0 + t;
             let p = phi.col(c).try_as_col_major().unwrap().as_slice();
             let lp = lphi.col(t).try_as_col_major().unwrap().as_slice();
-            let norm2: f64 = (0..n).map(|i| mass[i] * p[i] * p[i]).sum();
-            let lam = ((0..n).map(|i| p[i] * lp[i]).sum::<f64>() / norm2).max(0.0);
-            let res2: f64 = (0..n)
-                .map(|i| {
-                    let r = lp[i] - lam * mass[i] * p[i];
-                    r * r / mass[i]
-                })
-                .sum();
+            let norm2 = sum4(n, |i| mass[i] * p[i] * p[i]);
+            let lam = (sum4(n, |i| p[i] * lp[i]) / norm2).max(0.0);
+            let res2 = sum4(n, |i| {
+                let r = lp[i] - lam * mass[i] * p[i];
+                r * r * inv_m[i]
+            });
             values[c] = lam;
             residuals[c] = res2.sqrt() / norm2.sqrt() / (lam + shift.abs());
         }
@@ -367,16 +366,20 @@ fn finish(
         .iter()
         .map(|&src| {
             let col = phi.col(src).try_as_col_major().unwrap().as_slice();
-            let (imax, _) = col
-                .iter()
-                .enumerate()
-                .fold((0, 0.0f64), |(bi, bv), (i, v)| {
-                    if v.abs() > bv {
-                        (i, v.abs())
-                    } else {
-                        (bi, bv)
-                    }
-                });
+            // The first entry of largest magnitude: the maximum in four lanes, then its
+            // first occurrence.
+            let mut lanes = [0.0f64; 4];
+            let mut chunks = col.chunks_exact(4);
+            for ch in &mut chunks {
+                for t in 0..4 {
+                    lanes[t] = lanes[t].max(ch[t].abs());
+                }
+            }
+            let big = chunks.remainder().iter().fold(
+                lanes[0].max(lanes[1]).max(lanes[2].max(lanes[3])),
+                |a, v| a.max(v.abs()),
+            );
+            let imax = col.iter().position(|v| v.abs() == big).unwrap_or(0);
             if col[imax] < 0.0 {
                 -1.0
             } else {
@@ -407,6 +410,25 @@ fn finish(
         residuals,
         stats,
     })
+}
+
+/// `Σ_{i<n} f(i)` in four interleaved partial sums (vectorisable; a plain iterator sum is a
+/// serial dependency chain).
+#[inline(always)]
+fn sum4(n: usize, f: impl Fn(usize) -> f64) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let nv = n / 4 * 4;
+    let mut i = 0;
+    while i < nv {
+        for (t, a) in acc.iter_mut().enumerate() {
+            *a += f(i + t);
+        }
+        i += 4;
+    }
+    for (t, j) in (nv..n).enumerate() {
+        acc[t] += f(j);
+    }
+    (acc[0] + acc[2]) + (acc[1] + acc[3])
 }
 
 /// Dense reference solver: eigen-decomposition of `S⁻¹LS⁻¹`. Returns the smallest `k`
