@@ -287,6 +287,32 @@ impl SparseCholesky {
     /// If the shapes do not match the matrix order or each other, or a block is not
     /// column-major.
     pub fn solve_scaled(&self, src: MatRef<'_, f64>, dst: MatMut<'_, f64>, d: &[f64]) {
+        self.solve_scaled_impl(src, dst, d, false);
+    }
+
+    /// The fill-reducing permutation of the factor: permuted row `k` is original row
+    /// `permutation()[k]`.
+    pub fn permutation(&self) -> &[u32] {
+        &self.pattern.plan.fwd
+    }
+
+    /// [`Self::solve_scaled`] with `src`, `dst` and `d` all in the permuted row order of
+    /// [`Self::permutation`]: `dst = D (P A Pᵀ)⁻¹ D src`. The rows are then gathered and
+    /// scattered sequentially instead of through the permutation.
+    ///
+    /// # Panics
+    /// As [`Self::solve_scaled`].
+    pub fn solve_scaled_permuted(&self, src: MatRef<'_, f64>, dst: MatMut<'_, f64>, d: &[f64]) {
+        self.solve_scaled_impl(src, dst, d, true);
+    }
+
+    fn solve_scaled_impl(
+        &self,
+        src: MatRef<'_, f64>,
+        dst: MatMut<'_, f64>,
+        d: &[f64],
+        permuted: bool,
+    ) {
         let n = self.dim();
         assert!(src.nrows() == n && dst.nrows() == n && d.len() == n);
         assert_eq!(
@@ -301,11 +327,11 @@ impl SparseCholesky {
             let w = [16, 8, 4, 2, 1].into_iter().find(|&w| w <= left).unwrap();
             let (s, t) = (src.subcols(c0, w), dst.rb_mut().subcols_mut(c0, w));
             match w {
-                16 => self.solve_group_scaled::<16>(s, t, d),
-                8 => self.solve_group_scaled::<8>(s, t, d),
-                4 => self.solve_group_scaled::<4>(s, t, d),
-                2 => self.solve_group_scaled::<2>(s, t, d),
-                _ => self.solve_group_scaled::<1>(s, t, d),
+                16 => self.solve_group_scaled::<16>(s, t, d, permuted),
+                8 => self.solve_group_scaled::<8>(s, t, d, permuted),
+                4 => self.solve_group_scaled::<4>(s, t, d, permuted),
+                2 => self.solve_group_scaled::<2>(s, t, d, permuted),
+                _ => self.solve_group_scaled::<1>(s, t, d, permuted),
             }
             c0 += w;
         }
@@ -316,6 +342,7 @@ impl SparseCholesky {
         src: MatRef<'_, f64>,
         mut dst: MatMut<'_, f64>,
         d: &[f64],
+        permuted: bool,
     ) {
         let plan = &*self.pattern.plan;
         let n = plan.fwd.len();
@@ -326,14 +353,19 @@ impl SparseCholesky {
                 .as_slice()[..n]
         });
         let d = &d[..n];
-        let mut x: Vec<[f64; B]> = plan
-            .fwd
-            .iter()
-            .map(|&i| {
-                let i = i as usize;
-                std::array::from_fn(|c| d[i] * cols[c][i])
-            })
-            .collect();
+        let mut x: Vec<[f64; B]> = if permuted {
+            (0..n)
+                .map(|k| std::array::from_fn(|c| d[k] * cols[c][k]))
+                .collect()
+        } else {
+            plan.fwd
+                .iter()
+                .map(|&i| {
+                    let i = i as usize;
+                    std::array::from_fn(|c| d[i] * cols[c][i])
+                })
+                .collect()
+        };
         self.solve_permuted(&mut x);
         for c in 0..B {
             let col = dst
@@ -343,9 +375,15 @@ impl SparseCholesky {
                 .expect("column-major solutions")
                 .as_slice_mut();
             let col = &mut col[..n];
-            for (k, &i) in plan.fwd.iter().enumerate() {
-                let i = i as usize;
-                col[i] = x[k][c] * d[i];
+            if permuted {
+                for k in 0..n {
+                    col[k] = x[k][c] * d[k];
+                }
+            } else {
+                for (k, &i) in plan.fwd.iter().enumerate() {
+                    let i = i as usize;
+                    col[i] = x[k][c] * d[i];
+                }
             }
         }
     }

@@ -557,9 +557,15 @@ fn block_lanczos(
         ..Default::default()
     };
 
+    // The whole iteration runs in the factor's permuted row order (the operator P C Pᵀ has
+    // the same spectrum; its eigenvectors are permuted back at the end), so that the solves
+    // read and write their blocks sequentially.
+    let fwd = chol.permutation();
+    let sp: Vec<f64> = fwd.iter().map(|&i| s[i as usize]).collect();
     // Start block.
     {
         let v0 = Mat::<f64>::from_fn(n, b, |_, _| rng.next());
+        let v0 = Mat::<f64>::from_fn(n, b, |k, c| v0[(fwd[k] as usize, c)]);
         let qr = v0.qr();
         q.as_mut().subcols_mut(0, b).copy_from(qr.compute_thin_Q());
     }
@@ -581,7 +587,7 @@ fn block_lanczos(
             let kcur = p + b; // columns in the basis, the last block unprocessed
                               // W = S A⁻¹ S Q_last.
             let clock = std::time::Instant::now();
-            chol.solve_scaled(q.as_ref().subcols(p, b), w.as_mut(), s);
+            chol.solve_scaled_permuted(q.as_ref().subcols(p, b), w.as_mut(), &sp);
             stats.operator_applications += b;
             stats.seconds_solve += clock.elapsed().as_secs_f64();
             let clock = std::time::Instant::now();
@@ -747,9 +753,18 @@ fn block_lanczos(
                 }
                 values.push(shift + 1.0 / t);
             }
-            q.truncate(n, k);
+            // Back to the original row order.
+            let mut x = large_uninit(n, k);
+            x.resize_with(n, k, |_, _| 0.0);
+            for c in 0..k {
+                let src = q.col(c).try_as_col_major().unwrap().as_slice();
+                let dst = x.col_mut(c).try_as_col_major_mut().unwrap().as_slice_mut();
+                for (t, &i) in fwd.iter().enumerate() {
+                    dst[i as usize] = src[t];
+                }
+            }
             stats.seconds_rayleigh_ritz += clock.elapsed().as_secs_f64();
-            return Ok((values, q, stats));
+            return Ok((values, x, stats));
         }
         // Predict the operator applications still needed from the geometric convergence of
         // the worst wanted residual since the previous check (thick restarts keep the rate).
