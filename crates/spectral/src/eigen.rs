@@ -387,7 +387,7 @@ fn finish(
             }
         })
         .collect();
-    let mut vectors = large_uninit(n, k);
+    let mut vectors = Mat::<f64>::with_capacity(n, k);
     vectors.resize_with(n, k, |i, c| signs[c] * phi[(i, order[c])]);
     let values: Vec<f64> = order.iter().map(|&i| values[i]).collect();
     let residuals: Vec<f64> = order.iter().map(|&i| residuals[i]).collect();
@@ -547,7 +547,7 @@ fn block_lanczos(
     }
     // Room for the unprocessed block, the next one, and an extension of the last cycle.
     let cap = m + (2 + EXTEND_BLOCKS) * b;
-    let mut q = large_zeros(n, cap);
+    let mut q = Mat::<f64>::zeros(n, cap);
     let mut h = Mat::<f64>::zeros(cap, cap);
     let mut rng = Rng(options.seed);
     let mut stats = EigenStats {
@@ -754,8 +754,7 @@ fn block_lanczos(
                 values.push(shift + 1.0 / t);
             }
             // Back to the original row order.
-            let mut x = large_uninit(n, k);
-            x.resize_with(n, k, |_, _| 0.0);
+            let mut x = Mat::<f64>::zeros(n, k);
             for c in 0..k {
                 let src = q.col(c).try_as_col_major().unwrap().as_slice();
                 let dst = x.col_mut(c).try_as_col_major_mut().unwrap().as_slice_mut();
@@ -902,42 +901,6 @@ const EXTEND_BLOCKS: usize = 3;
 /// Rows per basis column from which the basis is grown rather than restarted (blob-7k at
 /// k = 100 has 32, blob-2k 9).
 const EXTEND_ROWS_PER_COLUMN: usize = 16;
-
-/// An `n × c` matrix of zeros whose storage is backed by transparent huge pages where the
-/// kernel offers them ([`large_uninit`]).
-fn large_zeros(n: usize, c: usize) -> Mat<f64> {
-    let mut m = large_uninit(n, c);
-    m.resize_with(n, c, |_, _| 0.0);
-    m
-}
-
-/// An empty matrix with capacity for `n × c` values whose storage is marked for transparent
-/// huge pages before its first touch (Linux `madvise(MADV_HUGEPAGE)` on the 2 MiB-aligned
-/// interior; a no-op elsewhere or when the kernel declines). The Lanczos basis (≈ 14 MB at
-/// 7k vertices) otherwise costs about 3,500 page faults per solve, and its column sweeps touch
-/// more 4 KiB pages than the TLB holds.
-fn large_uninit(n: usize, c: usize) -> Mat<f64> {
-    let mut m = Mat::<f64>::with_capacity(n, c);
-    #[cfg(target_os = "linux")]
-    {
-        const HUGE: usize = 2 << 20;
-        let bytes = m.col_stride().unsigned_abs() * c * std::mem::size_of::<f64>();
-        let start = m.as_ptr_mut() as usize;
-        let (lo, hi) = (start.next_multiple_of(HUGE), (start + bytes) / HUGE * HUGE);
-        if hi > lo {
-            extern "C" {
-                fn madvise(addr: *mut std::ffi::c_void, len: usize, advice: i32) -> i32;
-            }
-            const MADV_HUGEPAGE: i32 = 14;
-            // SAFETY: `lo..hi` lies inside the allocation just made; the advice changes only
-            // how the kernel backs the pages, never their contents. A failure is harmless.
-            unsafe {
-                madvise(lo as *mut std::ffi::c_void, hi - lo, MADV_HUGEPAGE);
-            }
-        }
-    }
-    m
-}
 
 /// Rows per panel of [`replace_by_product`].
 const RESTART_PANEL: usize = 256;
