@@ -318,28 +318,32 @@ def targets(bm, results, k):
 # Hand-written reading of the figures (update when the code changes).
 NOTES = """
 Notes: ratios move between runs by about ±30% when the machine is shared with other builds
-(see the load average above). The project's machine changed on 2026-12-18 05:30 UTC from a
+(see the load average above), and even on the idle machine both programs' absolute times drift
+together by ±15% from minute to minute (the same best-of-N bodymark eigen_k100 at 7k read 164,
+184 and 186 ms in three runs of this script within four minutes), so the eigensolver ratio is
+best read from interleaved rounds. The project's machine changed on 2026-12-18 05:30 UTC from a
 2-core Intel Xeon @ 2.00 GHz to a 2-core AMD EPYC: the last run on the loaded Xeon gave
 eigen_k100 at 7k 1.5× scipy and descriptors108 0.33 s; the first on the idle EPYC, 2.1× and
-0.24 s. Changes of 2026-12-18 (second session): sparse triangular solves
-are bodymark's own (row-interleaved blocks of up to 16 right-hand sides on faer's factor; about
-2–3× faster than faer's solve per vector at block 8, 1.3–1.8× for one vector), the global
-Gram–Schmidt product `QᵀW` is a register-tiled AVX2 loop (about 1.4–1.7× faer's matmul at
-block 8), the SDF casts 25 rays (3 per ring) instead of 49, with unchanged agreement with
-pymeshlab (correlation 0.79–0.83 on the 2048-vertex body either way). The descriptors108 row
-computes its eigenpairs with `EigenOptions::for_descriptors` (Ritz tolerance 1e-7, residual
-check 1e-5: eigenpairs to about 1e-6, which HKS/SI-HKS/WKS need), shown alone as
-eigen_k100_descriptor_tol; the eigen_k100 row and its scipy ratio keep the default 1e-10,
-comparable to scipy's tol=0. Later the same day the eigensolver checks convergence when the
-observed rate predicts it (376 instead of 432 operator applications at 7k) and locks converged
-Ritz pairs at restarts (out of the Rayleigh–Ritz problem and the restart products). The 3×
-eigensolver target is close but not met: this run gives the ratio in the table; seven
-interleaved rounds on the idle machine (bodymark `bench` best of 3, then scipy best of 3, same
-mesh, 06:58 UTC) gave bodymark 192–224 ms (median 200 ms), scipy 497–599 ms (median 551 ms),
-ratio median **2.8×** (2.2–3.0×); another full run of this script minutes earlier gave 3.9×
-(scipy 714 ms), so scipy's time alone moves by ±15% between runs on this machine. What is left
-at 7k is mostly the re-orthogonalisation, bound by memory bandwidth (each block streams the
-12 MB basis twice).
+0.24 s. Changes of 2026-12-18: sparse triangular solves are bodymark's own (row-interleaved
+blocks of up to 16 right-hand sides on faer's factor, the M^½ scaling fused into the
+permutation passes, and the Lanczos process run in the factor's own row order so that each
+block solve streams its rows); the Gram–Schmidt products `QᵀW` and `W − QC` and the Cholesky QR
+of each new block (CholeskyQR2, Q = W R⁻¹ in one row pass) are register-tiled AVX2 loops; the
+thick restarts and the final Ritz vectors are formed inside the basis without n×k temporaries;
+convergence is checked when the observed rate predicts it, converged Ritz pairs are locked,
+and a full basis grows by up to three blocks instead of restarting when that suffices (2
+restarts instead of 3 at 7k; the worst residual 2.7e-8 → 5.9e-9). The SDF casts 25 rays (3 per
+ring) instead of 49, with unchanged agreement with pymeshlab (correlation 0.79–0.83 on the
+2048-vertex body either way). The descriptors108 row computes its eigenpairs with
+`EigenOptions::for_descriptors` (Ritz tolerance 1e-7, residual check 1e-5: eigenpairs to about
+1e-6, which HKS/SI-HKS/WKS need), shown alone as eigen_k100_descriptor_tol; the eigen_k100 row
+and its scipy ratio keep the default 1e-10, comparable to scipy's tol=0. **Eigensolver against
+scipy, seven interleaved rounds** on the idle machine (09:46 UTC, load 0.5–0.7; bodymark's
+`eigen_tune` example best of 5 CPU, then scipy `eigsh` best of 3 CPU, the same blob-7k mesh,
+σ and tolerance): bodymark 148–184 ms (median 160 ms), scipy 501–611 ms (median 557 ms), ratio
+median **3.4×** (3.32–3.66×, every round above 3×); the same rounds with the solver of the
+morning (commit a708ddd): median 188 ms, ratio 3.0× (2.78–3.17×). Single runs of this script:
+3.7× (this one), 3.0× and 3.0× minutes before.
 """
 
 
