@@ -249,6 +249,28 @@ pub fn subdivided_box(min: DVec3, max: DVec3, n: usize) -> Mesh {
     }
 }
 
+/// The benchmark mesh of `bodymark bench`: a smooth bumpy sphere (radius 1 ± 0.15) made from a
+/// 10242-vertex icosphere, simplified to about `target` vertices (returned whole when `target`
+/// is at least 10242).
+///
+/// # Errors
+/// Simplification errors (a `target` below 4).
+pub fn bumpy_sphere(target: usize) -> crate::Result<Mesh> {
+    let mut m = icosphere(1.0, 5);
+    for p in m.positions.iter_mut() {
+        let u = p.normalize();
+        let r = 1.0
+            + 0.1 * (3.0 * u.x).sin() * (2.0 * u.y).cos()
+            + 0.05 * (5.0 * u.z + 1.0).sin()
+            + 0.3 * u.z.max(0.0).powi(4);
+        *p = u * r;
+    }
+    if target >= m.vertex_count() {
+        return Ok(m);
+    }
+    Ok(crate::simplify::simplify(&m, target, &Default::default())?.mesh)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -18,7 +18,8 @@ fn main() {
     let mesh = match args.first().filter(|a| a.contains('.')) {
         Some(path) => io::read(std::path::Path::new(path)).expect("read mesh"),
         None if std::env::var("BLOB").is_ok() => {
-            blob(std::env::var("BLOB").unwrap().parse().expect("BLOB=N"))
+            shapes::bumpy_sphere(std::env::var("BLOB").unwrap().parse().expect("BLOB=N"))
+                .expect("the benchmark mesh")
         }
         None => {
             let s = shapes::icosphere(1.0, 6);
@@ -101,27 +102,6 @@ fn main() {
             p.values[k - 1]
         );
     }
-}
-
-/// The benchmark mesh of `bodymark bench` (crates/cli/src/commands/bench.rs, `blob`): a bumpy
-/// sphere (radius 1 ± 0.15) from a 10242-vertex icosphere simplified to about `target`
-/// vertices.
-fn blob(target: usize) -> bodymark_mesh::Mesh {
-    let mut m = shapes::icosphere(1.0, 5);
-    for p in m.positions.iter_mut() {
-        let u = p.normalize();
-        let r = 1.0
-            + 0.1 * (3.0 * u.x).sin() * (2.0 * u.y).cos()
-            + 0.05 * (5.0 * u.z + 1.0).sin()
-            + 0.3 * u.z.max(0.0).powi(4);
-        *p = u * r;
-    }
-    if target >= m.vertex_count() {
-        return m;
-    }
-    simplify::simplify(&m, target, &Default::default())
-        .expect("simplify")
-        .mesh
 }
 
 #[allow(dead_code)]

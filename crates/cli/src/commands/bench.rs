@@ -5,7 +5,6 @@ use super::Global;
 use anyhow::{bail, Context};
 use bodymark_eval::machine::Machine;
 use bodymark_mesh::bvh::Bvh;
-use bodymark_mesh::simplify::{simplify, SimplifyOptions};
 use bodymark_mesh::{io, shapes, DVec3, Mesh};
 use bodymark_spectral::eigen::{eigs_smallest, EigenOptions};
 use bodymark_spectral::faer::Mat;
@@ -108,24 +107,9 @@ struct Report {
     meshes: Vec<MeshReport>,
 }
 
-/// A smooth bumpy sphere (radius 1 ± 0.15), from a 10242-vertex icosphere simplified to about
-/// `target` vertices.
+/// The benchmark mesh (`bodymark_mesh::shapes::bumpy_sphere`) at about `target` vertices.
 fn blob(target: usize) -> anyhow::Result<Mesh> {
-    let mut m = shapes::icosphere(1.0, 5);
-    for p in m.positions.iter_mut() {
-        let u = p.normalize();
-        let r = 1.0
-            + 0.1 * (3.0 * u.x).sin() * (2.0 * u.y).cos()
-            + 0.05 * (5.0 * u.z + 1.0).sin()
-            + 0.3 * u.z.max(0.0).powi(4);
-        *p = u * r;
-    }
-    if target >= m.vertex_count() {
-        return Ok(m);
-    }
-    Ok(simplify(&m, target, &SimplifyOptions::default())
-        .context("cannot simplify the benchmark mesh")?
-        .mesh)
+    shapes::bumpy_sphere(target).context("cannot simplify the benchmark mesh")
 }
 
 /// CPU seconds used so far by all threads of this process (from `/proc/self/task/*/schedstat`,
