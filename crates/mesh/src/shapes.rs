@@ -275,6 +275,23 @@ pub fn bumpy_sphere(target: usize) -> crate::Result<Mesh> {
 mod tests {
     use super::*;
 
+    #[test]
+    fn bumpy_sphere_has_the_asked_size_and_radius() {
+        let m = bumpy_sphere(2048).unwrap();
+        assert!(
+            (2048..2064).contains(&m.vertex_count()),
+            "{}",
+            m.vertex_count()
+        );
+        m.validate().unwrap();
+        for p in &m.positions {
+            let r = p.length();
+            assert!((0.84..1.46).contains(&r), "radius {r}");
+        }
+        assert_eq!(bumpy_sphere(20_000).unwrap().vertex_count(), 10242);
+        assert!(bumpy_sphere(2).is_err());
+    }
+
     fn closed_euler(m: &Mesh) -> i64 {
         let mut edges = std::collections::HashSet::new();
         for f in &m.faces {
