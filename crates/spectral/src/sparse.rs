@@ -170,21 +170,13 @@ pub fn matmul_dense(a: &SparseMatrix, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>
                 }
             }
             _ => {
+                // The remaining columns (or strided ones): one `matvec` each.
+                let (mut xb, mut yb) = (vec![0.0; n], vec![0.0; nr]);
                 for c in c0..c0 + w {
-                    let xc = x.col(c);
+                    xb.iter_mut().enumerate().for_each(|(i, v)| *v = x[(i, c)]);
+                    matvec(a, &xb, &mut yb);
                     let mut yc = y.rb_mut().col_mut(c);
-                    for r in 0..nr {
-                        yc[r] = 0.0;
-                    }
-                    for j in 0..n {
-                        let xj = xc[j];
-                        if xj == 0.0 {
-                            continue;
-                        }
-                        for p in cp[j]..cp[j + 1] {
-                            yc[ri[p]] += val[p] * xj;
-                        }
-                    }
+                    yb.iter().enumerate().for_each(|(i, v)| yc[i] = *v);
                 }
             }
         }
