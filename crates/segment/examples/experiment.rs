@@ -221,8 +221,8 @@ fn main() {
     let gens_h = generators(&m, true);
     let cmd = args[1].as_str();
     let path = Path::new(&args[2]);
-    let n: usize = args[3].parse().unwrap();
-    let seed: u64 = args[4].parse().unwrap_or(0);
+    let n: usize = args[3].parse().unwrap_or(0);
+    let seed: u64 = args.get(4).and_then(|a| a.parse().ok()).unwrap_or(0);
     match cmd {
         "train" => {
             let t = Instant::now();
@@ -273,6 +273,23 @@ fn main() {
             let mut mesh = samples[n - 1].mesh.clone();
             mesh.transform(rots[n - 1], DVec3::new(0.3, -2.0, 1.0));
             bodymark_mesh::io::write(path, &mesh).unwrap();
+        }
+        "working" => {
+            // working IN.ply OUT.ply: the working mesh of IN (simplified, pieces bridged), with
+            // label 1 on the vertices of the bridging strips.
+            let input = bodymark_mesh::io::read(path).unwrap();
+            let w = bodymark_segment::working::prepare(&input, 2048, true, true, false).unwrap();
+            let mut mesh = w.mesh.clone();
+            let mut lab = vec![0i32; mesh.vertex_count()];
+            let nf = mesh.faces.len();
+            for t in &mesh.faces[nf - w.bridged.faces.min(nf)..] {
+                for &v in t {
+                    lab[v as usize] = 1;
+                }
+            }
+            mesh.labels = Some(lab);
+            eprintln!("{:?} components {:?}", w.bridged, w.components);
+            bodymark_mesh::io::write(Path::new(&args[3]), &mesh).unwrap();
         }
         "refine" => {
             // refine OUT N SEEDS MODEL: fit the frame refiner on N bodies per seed (comma list)
@@ -355,6 +372,16 @@ fn main() {
                 o.fill_holes = f == "1";
                 seg.set_options(o);
             }
+            if let Ok(f) = std::env::var("SEGMENT_WORKING") {
+                let mut o = seg.options().clone();
+                o.working_vertices = f.parse().unwrap();
+                seg.set_options(o);
+            }
+            if let Ok(f) = std::env::var("SEGMENT_BRIDGE") {
+                let mut o = seg.options().clone();
+                o.bridge_gaps = f == "1";
+                seg.set_options(o);
+            }
             let samples = make(&gens, &gens_h, seed, n, 2);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let rots: Vec<DMat3> = (0..n).map(|_| random_rotation(&mut rng)).collect();
@@ -412,6 +439,24 @@ fn main() {
                     }
                 })
                 .collect();
+            if let Ok(f) = std::env::var("SEGMENT_ROWS") {
+                // One line per body: index, accuracy, L/R, up°, front°, confidences.
+                let mut t = String::new();
+                for r in &res {
+                    t += &format!(
+                        "{}\t{:.4}\t{}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{}\n",
+                        r.index,
+                        r.acc,
+                        r.lr as u8,
+                        r.up,
+                        r.front,
+                        r.conf.0,
+                        r.conf.1,
+                        r.holes as u8
+                    );
+                }
+                std::fs::write(f, t).unwrap();
+            }
             println!("| condition | bodies | accuracy (mean) | accuracy (min) | ≥95% | L/R correct | up ≤5° | up median | front ≤10° | front median |");
             println!("|---|---|---|---|---|---|---|---|---|---|");
             let mut fams: Vec<String> = res.iter().map(|r| r.family.clone()).collect();

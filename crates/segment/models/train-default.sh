@@ -15,13 +15,14 @@ set -euo pipefail
 cd "$(dirname "$0")/../../.."
 BODYMARK="${BODYMARK:-target/release/bodymark}"
 OUT="${1:-crates/segment/models/segment-default.bmseg}"
+COUNT="${COUNT:-24}"
 WORK="$(mktemp -d)"
 trap 'rm -rf "$WORK"' EXIT
 seed=101
 data=()
 for k in 1200 2500 5000 9000 15000; do
-    "$BODYMARK" --quiet synth --count 24 --seed "$seed" --vertices "$k" --augment rotate --out "$WORK/v$k"
-    "$BODYMARK" --quiet synth --count 24 --seed $((seed + 1)) --vertices "$k" --augment rotate,holes --out "$WORK/v$k-holes"
+    "$BODYMARK" --quiet synth --count "$COUNT" --seed "$seed" --vertices "$k" --augment rotate --out "$WORK/v$k"
+    "$BODYMARK" --quiet synth --count "$COUNT" --seed $((seed + 1)) --vertices "$k" --augment rotate,holes --out "$WORK/v$k-holes"
     data+=(--data "$WORK/v$k" --data "$WORK/v$k-holes")
     seed=$((seed + 2))
 done

@@ -9,7 +9,8 @@
 //!   merged limbs, feet that disagree, not a body, …), and per-stage [`Timing`]s.
 //!
 //! Pipeline (paper 000 §3.2 for the skeleton and frame):
-//! 1. [`working`]: the largest component, simplified to about 2048 vertices;
+//! 1. [`working`]: the largest component, with the pieces scanner holes cut off it joined
+//!    back on ([`bridge`]), simplified to about 2048 vertices;
 //! 2. [`features`]: intrinsic, pose-invariant, size-normalised per-vertex features (geodesic
 //!    distances to the typed [`extremities`], HKS, WKS, thickness — [`descriptors`]);
 //! 3. a histogram gradient-boosted tree classifier ([`gbdt`]) gives 8 class probabilities;
@@ -35,6 +36,7 @@
 
 pub mod alpha_expansion;
 pub mod anatomy;
+pub mod bridge;
 pub mod cleanup;
 pub mod descriptors;
 mod error;

@@ -63,6 +63,12 @@ pub struct SegmentOptions {
     /// a refiner is fitted on). A run-time setting, never stored in model files.
     #[serde(skip, default = "yes")]
     pub refine_frame: bool,
+    /// Join the pieces that scanner holes cut off the body (a lower leg behind a squatting
+    /// knee) back onto it before the features, by strips across the gaps
+    /// ([`crate::bridge`]; default `true`; `false` segments the largest component alone). A
+    /// run-time setting, never stored in model files.
+    #[serde(skip, default = "yes")]
+    pub bridge_gaps: bool,
 }
 
 fn yes() -> bool {
@@ -78,6 +84,7 @@ impl Default for SegmentOptions {
             fill_holes: false,
             keep_eigenpairs: 0,
             refine_frame: true,
+            bridge_gaps: true,
         }
     }
 }
@@ -313,8 +320,9 @@ impl Segmenter {
         )?)
     }
 
-    /// Segment and align any mesh, in any orientation and units: the largest component is
-    /// resampled to the working resolution, segmented, and the labels carried back to every
+    /// Segment and align any mesh, in any orientation and units: the largest component (with
+    /// the pieces scanner holes cut off it bridged back on) is resampled to the working
+    /// resolution, segmented, and the labels carried back to every
     /// input vertex.
     ///
     /// A mesh that does not look like a body is not an error: the result then carries a low
@@ -326,7 +334,7 @@ impl Segmenter {
     pub fn segment(&self, mesh: &Mesh) -> Result<Segmentation> {
         let t = Instant::now();
         let o = &self.payload.options;
-        let w = working::prepare(mesh, o.working_vertices, true, o.fill_holes)?;
+        let w = working::prepare(mesh, o.working_vertices, true, o.bridge_gaps, o.fill_holes)?;
         self.run(mesh, w, t.elapsed().as_secs_f64())
     }
 
@@ -338,7 +346,7 @@ impl Segmenter {
     pub fn segment_working(&self, mesh: &Mesh) -> Result<Segmentation> {
         let t = Instant::now();
         let o = &self.payload.options;
-        let w = working::prepare(mesh, o.working_vertices, false, o.fill_holes)?;
+        let w = working::prepare(mesh, o.working_vertices, false, o.bridge_gaps, o.fill_holes)?;
         self.run(mesh, w, t.elapsed().as_secs_f64())
     }
 

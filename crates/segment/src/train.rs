@@ -162,6 +162,7 @@ fn rows_of(sample: &LabelledMesh, opts: &TrainOptions, seed: u64) -> Result<Rows
         &sample.mesh,
         opts.segment.working_vertices,
         true,
+        opts.segment.bridge_gaps,
         opts.segment.fill_holes,
     )?;
     let truth = working_truth(&sample.mesh, &sample.parts8, &w);

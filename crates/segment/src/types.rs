@@ -175,12 +175,17 @@ pub enum Warning {
         /// Fraction of the area whose top-two class probabilities differ by less than 0.2.
         fraction: f64,
     },
-    /// The mesh has several components; only the largest was segmented, the others took the
-    /// label of the nearest body surface.
+    /// The mesh has several components: the largest was segmented with the pieces that could
+    /// be joined onto it across scanner holes ([`crate::bridge`]); the others took the label
+    /// of the nearest body surface.
     SeveralComponents {
         /// Number of components.
         count: usize,
-        /// Area of all but the largest, as a fraction of the total.
+        /// Pieces joined onto the largest component across gaps.
+        #[serde(default)]
+        joined: usize,
+        /// Area outside the segmented (largest and joined) components, as a fraction of the
+        /// total.
         other_area_fraction: f64,
     },
     /// The extremities (head, hands, feet) could not be told apart with confidence.
@@ -244,12 +249,24 @@ impl fmt::Display for Warning {
             ),
             Warning::SeveralComponents {
                 count,
+                joined,
                 other_area_fraction,
-            } => write!(
-                f,
-                "the mesh has {count} components; only the largest was segmented ({:.1}% of the area is elsewhere and took the nearest label)",
-                other_area_fraction * 100.0
-            ),
+            } => {
+                write!(f, "the mesh has {count} components; ")?;
+                if *joined > 0 {
+                    write!(
+                        f,
+                        "the largest was segmented with {joined} piece(s) joined onto it across scanner holes"
+                    )?;
+                } else {
+                    write!(f, "only the largest was segmented")?;
+                }
+                write!(
+                    f,
+                    " ({:.1}% of the area is elsewhere and took the nearest label)",
+                    other_area_fraction * 100.0
+                )
+            }
             Warning::AmbiguousExtremities { reason } => {
                 write!(f, "head, hands and feet could not be told apart with confidence ({reason})")
             }

@@ -1,6 +1,8 @@
-//! The working mesh: the body's largest component at about 2k vertices, and the transfer of
+//! The working mesh: the body at about 2k vertices — its largest component, with the pieces
+//! that scanner holes cut off bridged back on ([`crate::bridge`]) — and the transfer of
 //! per-vertex labels back to every input vertex.
 
+use crate::bridge::{bridge_components, BridgeOptions, Bridged};
 use crate::graph::MeshGraph;
 use crate::holes::{fill_holes, Filled};
 use crate::types::Warning;
@@ -17,8 +19,12 @@ pub struct Working {
     pub mesh: Mesh,
     /// For each working vertex, the input vertex at the same position, when there is one.
     pub input_vertex: Vec<Option<u32>>,
-    /// Number of input components and the area fraction outside the largest.
+    /// Number of input components and the area fraction outside the working mesh (the
+    /// largest component and the pieces bridged onto it).
     pub components: (usize, f64),
+    /// The pieces joined onto the largest component across gaps ([`crate::bridge`]); their
+    /// strips are real faces of the working mesh between real vertices.
+    pub bridged: Bridged,
     /// The holes capped with synthetic vertices and faces ([`crate::holes::fill_holes`]):
     /// vertices from `filled.first_vertex` and faces from `filled.first_face` on are not on
     /// the input surface (their `input_vertex` is `None`).
@@ -29,22 +35,34 @@ impl Working {
     /// A warning when the input had more than one component of noticeable size.
     pub fn component_warning(&self) -> Option<Warning> {
         let (count, other) = self.components;
-        (count > 1 && other > 1e-3).then_some(Warning::SeveralComponents {
-            count,
-            other_area_fraction: other,
-        })
+        (count > 1 && (other > 1e-3 || self.bridged.components > 0)).then_some(
+            Warning::SeveralComponents {
+                count,
+                joined: self.bridged.components,
+                other_area_fraction: other,
+            },
+        )
     }
 }
 
-/// Take the largest component (by area) of `input` and, when `resample` is set, simplify it to
-/// about `target` vertices (subdividing first when it has fewer than half as many); with
-/// `fill`, cap its holes ([`crate::holes::fill_holes`]).
+/// Take the largest component (by area) of `input`, with `bridge` also the components of at
+/// least 1% of the area, and, when `resample` is set, simplify them to about
+/// `target` vertices (subdividing first when they have fewer than half as many); with
+/// `bridge`, join the pieces to the largest component across their gaps
+/// ([`crate::bridge::bridge_components`]) and keep what is then connected to it; with
+/// `fill`, cap the holes ([`crate::holes::fill_holes`]).
 ///
 /// # Errors
 /// [`Error::BadMesh`] for a mesh without faces or area; mesh errors from validation,
 /// simplification or subdivision.
-pub fn prepare(input: &Mesh, target: usize, resample: bool, fill: bool) -> Result<Working> {
-    let mut w = prepare_open(input, target, resample)?;
+pub fn prepare(
+    input: &Mesh,
+    target: usize,
+    resample: bool,
+    bridge: bool,
+    fill: bool,
+) -> Result<Working> {
+    let mut w = prepare_open(input, target, resample, bridge)?;
     let n = w.mesh.vertex_count();
     w.filled = Filled {
         holes: 0,
@@ -58,7 +76,7 @@ pub fn prepare(input: &Mesh, target: usize, resample: bool, fill: bool) -> Resul
     Ok(w)
 }
 
-fn prepare_open(input: &Mesh, target: usize, resample: bool) -> Result<Working> {
+fn prepare_open(input: &Mesh, target: usize, resample: bool, bridge: bool) -> Result<Working> {
     input.validate()?;
     if input.faces.is_empty() {
         return Err(Error::BadMesh("the mesh has no faces".into()));
@@ -75,30 +93,57 @@ fn prepare_open(input: &Mesh, target: usize, resample: bool) -> Result<Working> 
     let largest = (0..count)
         .max_by(|&a, &b| area[a].total_cmp(&area[b]).then(b.cmp(&a)))
         .expect("at least one face");
-    let face_count_in = |c: usize| area[c] > 0.0;
-    let real_components = (0..count).filter(|&c| face_count_in(c)).count();
-    let (body, body_to_input) =
-        input.submesh(|f| comp[input.faces[f][0] as usize] as usize == largest);
+    let real_components = (0..count).filter(|&c| area[c] > 0.0).count();
+    let opts = BridgeOptions::default();
+    let keep: Vec<bool> = (0..count)
+        .map(|c| c == largest || (bridge && area[c] >= opts.min_area_fraction * total))
+        .collect();
+    let (body, body_to_input) = input.submesh(|f| keep[comp[input.faces[f][0] as usize] as usize]);
     if body.vertex_count() < 20 {
         return Err(Error::BadMesh(format!(
             "the largest component has only {} vertices; a body needs at least a few hundred",
             body.vertex_count()
         )));
     }
-    let components = (real_components, 1.0 - area[largest] / total);
     let strip = |mut m: Mesh| {
         m.normals = None;
         m.colors = None;
         m.labels = None;
         m
     };
-    if !resample {
-        return Ok(Working {
-            input_vertex: body_to_input.iter().map(|&v| Some(v)).collect(),
-            mesh: strip(body),
-            components,
+    let finish = |mesh: Mesh, input_vertex: Vec<Option<u32>>| -> Working {
+        let (mut mesh, mut input_vertex) = (strip(mesh), input_vertex);
+        let bridged = if bridge {
+            bridge_components(&mut mesh, &opts)
+        } else {
+            Bridged::default()
+        };
+        // Simplification can leave vertices on no face and cut off small islands (e.g. a
+        // sliver between two scanner holes), and pieces too far to bridge stay apart: the
+        // working mesh keeps only the largest connected piece (the rest takes the nearest
+        // label in `transfer`).
+        if let Some((m, kept)) = largest_piece(&mesh) {
+            input_vertex = kept.iter().map(|&k| input_vertex[k as usize]).collect();
+            mesh = m;
+        }
+        let mut used = vec![false; count];
+        for v in input_vertex.iter().flatten() {
+            used[comp[*v as usize] as usize] = true;
+        }
+        let inside: f64 = (0..count).filter(|&c| used[c]).map(|c| area[c]).sum();
+        Working {
+            mesh,
+            input_vertex,
+            components: (real_components, (1.0 - inside / total).max(0.0)),
+            bridged,
             filled: Filled::default(),
-        });
+        }
+    };
+    if !resample {
+        return Ok(finish(
+            body,
+            body_to_input.iter().map(|&v| Some(v)).collect(),
+        ));
     }
     let nb = body.vertex_count();
     let (source, source_to_input): (Mesh, Vec<Option<u32>>) = if nb * 2 < target {
@@ -111,12 +156,7 @@ fn prepare_open(input: &Mesh, target: usize, resample: bool) -> Result<Working> 
         (body, body_to_input.iter().map(|&v| Some(v)).collect())
     };
     if source.vertex_count() as f64 <= target as f64 * 1.1 {
-        return Ok(Working {
-            mesh: strip(source),
-            input_vertex: source_to_input,
-            components,
-            filled: Filled::default(),
-        });
+        return Ok(finish(source, source_to_input));
     }
     let s = simplify(&source, target, &SimplifyOptions::default())?;
     let input_vertex: Vec<Option<u32>> = s
@@ -124,34 +164,28 @@ fn prepare_open(input: &Mesh, target: usize, resample: bool) -> Result<Working> 
         .iter()
         .map(|&o| source_to_input[o as usize])
         .collect();
-    // Simplification can leave vertices on no face, and can cut off small islands (e.g. a
-    // sliver between two scanner holes); the working mesh keeps only its largest connected
-    // piece (islands take the nearest label in `transfer`).
-    let (wc, wcount) = bodymark_spectral::topology::connected_components(&s.mesh);
-    let mut warea = vec![0.0; wcount];
-    for (f, t) in s.mesh.faces.iter().enumerate() {
-        warea[wc[t[0] as usize] as usize] += s.mesh.face_area(f);
-    }
-    let wlargest = (0..wcount)
-        .max_by(|&a, &b| warea[a].total_cmp(&warea[b]).then(b.cmp(&a)))
-        .expect("at least one face");
-    let (mesh, kept) = s
-        .mesh
-        .submesh(|f| wc[s.mesh.faces[f][0] as usize] as usize == wlargest);
-    let input_vertex: Vec<Option<u32>> = kept
-        .iter()
-        .map(|&k| input_vertex_at(&input_vertex, k))
-        .collect();
-    Ok(Working {
-        mesh: strip(mesh),
-        input_vertex,
-        components,
-        filled: Filled::default(),
-    })
+    Ok(finish(s.mesh, input_vertex))
 }
 
-fn input_vertex_at(map: &[Option<u32>], k: u32) -> Option<u32> {
-    map[k as usize]
+/// The largest connected piece of `mesh` by area and the vertices it kept, `None` when the
+/// mesh is one piece with every vertex on a face.
+fn largest_piece(mesh: &Mesh) -> Option<(Mesh, Vec<u32>)> {
+    let (wc, wcount) = bodymark_spectral::topology::connected_components(mesh);
+    let mut on_face = vec![false; mesh.vertex_count()];
+    for t in &mesh.faces {
+        for &v in t {
+            on_face[v as usize] = true;
+        }
+    }
+    if wcount <= 1 && on_face.iter().all(|&x| x) {
+        return None;
+    }
+    let mut warea = vec![0.0; wcount];
+    for (f, t) in mesh.faces.iter().enumerate() {
+        warea[wc[t[0] as usize] as usize] += mesh.face_area(f);
+    }
+    let wlargest = (0..wcount).max_by(|&a, &b| warea[a].total_cmp(&warea[b]).then(b.cmp(&a)))?;
+    Some(mesh.submesh(|f| wc[mesh.faces[f][0] as usize] as usize == wlargest))
 }
 
 /// Carry working-mesh labels to every input vertex: exact at vertices the working mesh kept,
@@ -347,7 +381,7 @@ mod tests {
         );
         m.faces
             .extend(small.faces.iter().map(|f| f.map(|v| v + off)));
-        let w = prepare(&m, 1000, true, true).unwrap();
+        let w = prepare(&m, 1000, true, true, true).unwrap();
         assert!((w.mesh.vertex_count() as f64 - 1000.0).abs() < 60.0);
         assert_eq!(w.components.0, 2);
         assert!(w.component_warning().is_some());
@@ -375,10 +409,10 @@ mod tests {
     #[test]
     fn coarse_meshes_are_subdivided() {
         let m = shapes::icosphere(1.0, 2); // 162 vertices
-        let w = prepare(&m, 1000, true, true).unwrap();
+        let w = prepare(&m, 1000, true, true, true).unwrap();
         assert!(w.mesh.vertex_count() >= 500, "{}", w.mesh.vertex_count());
         assert!(w.input_vertex.iter().any(|v| v.is_none()));
-        let e = prepare(&Mesh::default(), 1000, true, true).unwrap_err();
+        let e = prepare(&Mesh::default(), 1000, true, true, true).unwrap_err();
         assert!(e.to_string().contains("no faces"));
     }
 }
