@@ -288,7 +288,18 @@ fn main() {
                 }
             }
             mesh.labels = Some(lab);
-            eprintln!("{:?} components {:?}", w.bridged, w.components);
+            let first_strip = nf - w.bridged.faces.min(nf);
+            let flat = |r: std::ops::Range<usize>| {
+                r.filter(|&f| mesh.face_area(f).is_nan() || mesh.face_area(f) <= 1e-14)
+                    .count()
+            };
+            eprintln!(
+                "{:?} components {:?}; zero-area faces: {} before the strips, {} in them",
+                w.bridged,
+                w.components,
+                flat(0..first_strip),
+                flat(first_strip..nf)
+            );
             bodymark_mesh::io::write(Path::new(&args[3]), &mesh).unwrap();
         }
         "refine" => {

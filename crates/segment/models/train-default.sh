@@ -4,18 +4,20 @@
 #
 #   scripts/fetch-assets.sh                         # once: the CC0 body assets
 #   cargo build --release -p bodymark
-#   crates/segment/models/train-default.sh          # a few minutes on 2 cores
+#   crates/segment/models/train-default.sh          # about 9 min on 2 cores (AMD EPYC)
 #
 # `bodymark synth --vertices K` makes one resolution per directory, so the script makes ten
-# directories (five resolutions from 1.2k to 15k vertices, each with and without scanner
-# holes; all pose families; random rotations; every directory its own seed, so its own
-# subjects) and trains on all of them with one `bodymark train --method segment` command.
+# directories of COUNT bodies each (default 384; five resolutions from 1.2k to 15k vertices,
+# each with and without scanner holes; all pose families; random rotations; every directory
+# its own seed, so its own subjects) and trains on all of them with one
+# `bodymark train --method segment` command. (COUNT=24, the first default model's 240 bodies,
+# trains in 40 s; reports/segment/README.md measures 24 to 384.)
 # Seeds 101-110 are training seeds; the evaluation in reports/segment uses other seeds.
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 BODYMARK="${BODYMARK:-target/release/bodymark}"
 OUT="${1:-crates/segment/models/segment-default.bmseg}"
-COUNT="${COUNT:-24}"
+COUNT="${COUNT:-384}"
 WORK="$(mktemp -d)"
 trap 'rm -rf "$WORK"' EXIT
 seed=101
