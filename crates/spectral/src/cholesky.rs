@@ -263,10 +263,7 @@ impl SparseCholesky {
             "right-hand side rows must match the matrix order"
         );
         let mut rhs = rhs;
-        let mut c0 = 0;
-        while c0 < rhs.ncols() {
-            let left = rhs.ncols() - c0;
-            let w = [16, 8, 4, 2, 1].into_iter().find(|&w| w <= left).unwrap();
+        for (c0, w) in column_groups(rhs.ncols()) {
             let block = rhs.rb_mut().subcols_mut(c0, w);
             match w {
                 16 => self.solve_group::<16>(block),
@@ -275,7 +272,6 @@ impl SparseCholesky {
                 2 => self.solve_group::<2>(block),
                 _ => self.solve_group::<1>(block),
             }
-            c0 += w;
         }
     }
 
@@ -321,10 +317,7 @@ impl SparseCholesky {
             "one solution column per right-hand side"
         );
         let mut dst = dst;
-        let mut c0 = 0;
-        while c0 < src.ncols() {
-            let left = src.ncols() - c0;
-            let w = [16, 8, 4, 2, 1].into_iter().find(|&w| w <= left).unwrap();
+        for (c0, w) in column_groups(src.ncols()) {
             let (s, t) = (src.subcols(c0, w), dst.rb_mut().subcols_mut(c0, w));
             match w {
                 16 => self.solve_group_scaled::<16>(s, t, d, permuted),
@@ -333,7 +326,6 @@ impl SparseCholesky {
                 2 => self.solve_group_scaled::<2>(s, t, d, permuted),
                 _ => self.solve_group_scaled::<1>(s, t, d, permuted),
             }
-            c0 += w;
         }
     }
 
@@ -458,6 +450,19 @@ unsafe fn solve_avx2<const B: usize>(plan: &SolvePlan, val: &[f64], x: &mut [[f6
 /// `x.len()` must be the order of the factor; the row indices of `plan` were checked against it
 /// when the plan was built, which makes the unchecked indexing below sound.
 #[inline(always)]
+/// The column groups `(first, width)` the solves take a block of `ncols` right-hand sides in:
+/// widths 16, 8, 4, 2, 1, widest first.
+fn column_groups(ncols: usize) -> impl Iterator<Item = (usize, usize)> {
+    let mut c0 = 0;
+    std::iter::from_fn(move || {
+        let left = ncols - c0;
+        let w = [16, 8, 4, 2, 1].into_iter().find(|&w| w <= left)?;
+        let g = (c0, w);
+        c0 += w;
+        Some(g)
+    })
+}
+
 fn solve_kernel<const B: usize>(plan: &SolvePlan, val: &[f64], x: &mut [[f64; B]]) {
     assert_eq!(x.len(), plan.fwd.len());
     assert!(val.len() >= plan.val_len);
