@@ -17,6 +17,7 @@
 //! the thigh it folds onto) are not glued together: only the cut through the knee is.
 
 use crate::holes::boundary_loops;
+use crate::working::component_areas;
 use bodymark_mesh::{DVec3, Mesh};
 use std::f64::consts::FRAC_1_SQRT_2;
 
@@ -55,6 +56,11 @@ pub struct Bridged {
 /// of the body for the next. Closed meshes and single components are left alone.
 pub fn bridge_components(mesh: &mut Mesh, opts: &BridgeOptions) -> Bridged {
     let mut done = Bridged::default();
+    // Most meshes are one piece: nothing else to look at.
+    let mut pieces = component_areas(mesh);
+    if pieces.area.len() < 2 {
+        return done;
+    }
     let Some(h) = median_edge(mesh) else {
         return done;
     };
@@ -62,18 +68,12 @@ pub fn bridge_components(mesh: &mut Mesh, opts: &BridgeOptions) -> Bridged {
     let mut refused: Vec<(u32, u32)> = Vec::new();
     // Each pass joins one component (or refuses a pair), so this ends.
     for _ in 0..64 {
-        let (comp, count) = bodymark_spectral::topology::connected_components(mesh);
-        if count < 2 {
+        if pieces.area.len() < 2 {
             break;
         }
-        let mut area = vec![0.0; count];
-        for (f, t) in mesh.faces.iter().enumerate() {
-            area[comp[t[0] as usize] as usize] += mesh.face_area(f);
-        }
+        let (comp, area) = (&pieces.comp, &pieces.area);
         let total: f64 = area.iter().sum();
-        let main = (0..count)
-            .max_by(|&a, &b| area[a].total_cmp(&area[b]).then(b.cmp(&a)))
-            .expect("a component");
+        let main = pieces.largest.expect("a component");
         let loops = boundary_loops(mesh);
         let nrm = mesh.vertex_normals();
         let of = |l: &Vec<u32>| comp[l[0] as usize] as usize;
@@ -104,6 +104,7 @@ pub fn bridge_components(mesh: &mut Mesh, opts: &BridgeOptions) -> Bridged {
                 done.components += 1;
                 done.faces += faces.len();
                 mesh.faces.extend(faces);
+                pieces = component_areas(mesh);
             }
             None => refused.push((a[0], b[0])),
         }
@@ -342,6 +343,29 @@ mod tests {
         mesh
     }
 
+    /// A 4 × 6 grid on the cylinder of `radius` about z, angles −0.6 … 0.6, row `r` at height
+    /// `z0 + r·dz`; faces `(a, a+6, a+1)`, which point outward when the rows go down
+    /// (`dz < 0`) and towards the axis when they go up.
+    fn arc_patch(radius: f64, z0: f64, dz: f64) -> Mesh {
+        let mut m = Mesh::default();
+        for r in 0..4 {
+            for k in 0..6 {
+                let t = -0.6 + 1.2 * k as f64 / 5.0;
+                let z = z0 + dz * r as f64;
+                m.positions
+                    .push(DVec3::new(radius * t.cos(), radius * t.sin(), z));
+            }
+        }
+        for r in 0..3u32 {
+            for k in 0..5u32 {
+                let a = r * 6 + k;
+                m.faces.push([a, a + 6, a + 1]);
+                m.faces.push([a + 1, a + 6, a + 7]);
+            }
+        }
+        m
+    }
+
     fn join(mut a: Mesh, b: &Mesh) -> Mesh {
         let off = a.vertex_count() as u32;
         a.positions.extend(&b.positions);
@@ -383,22 +407,8 @@ mod tests {
         // A tube and a small patch beside it whose lower edge runs along part of the tube's
         // rim 0.15 away.
         let body = tube(0.0, 2.0, 24, 8, 0.0);
-        let mut patch = Mesh::default();
-        for r in 0..4 {
-            for k in 0..6 {
-                let t = -0.6 + 1.2 * k as f64 / 5.0;
-                let z = -0.15 - 0.4 * r as f64;
-                patch.positions.push(DVec3::new(t.cos(), t.sin(), z));
-            }
-        }
-        for r in 0..3u32 {
-            for k in 0..5u32 {
-                let a = r * 6 + k;
-                // Outward, like the tube: (a, a+6, a+1) with rows going down.
-                patch.faces.push([a, a + 6, a + 1]);
-                patch.faces.push([a + 1, a + 6, a + 7]);
-            }
-        }
+        // Rows going down: outward, like the tube.
+        let patch = arc_patch(1.0, -0.15, -0.4);
         let mut m = join(body, &patch);
         let before = m.faces.len();
         let r = bridge_components(&mut m, &BridgeOptions::default());
@@ -418,24 +428,8 @@ mod tests {
         // A sheet 0.1 outside the tube round its lower rim, facing the tube (inward normals):
         // close, but a contact, not a cut.
         let body = tube(0.0, 2.0, 24, 8, 0.0);
-        let mut sheet = Mesh::default();
-        for r in 0..4 {
-            for k in 0..6 {
-                let t = -0.6 + 1.2 * k as f64 / 5.0;
-                let z = -0.3 + 0.2 * r as f64;
-                sheet
-                    .positions
-                    .push(DVec3::new(1.1 * t.cos(), 1.1 * t.sin(), z));
-            }
-        }
-        for r in 0..3u32 {
-            for k in 0..5u32 {
-                let a = r * 6 + k;
-                // Rows going up, so (a, a+6, a+1) faces the axis.
-                sheet.faces.push([a, a + 6, a + 1]);
-                sheet.faces.push([a + 1, a + 6, a + 7]);
-            }
-        }
+        // Rows going up: facing the axis.
+        let sheet = arc_patch(1.1, -0.3, 0.2);
         let n = sheet.vertex_normals();
         assert!(
             n[8].dot(DVec3::new(1.0, 0.0, 0.0)) < -0.9,

@@ -81,18 +81,17 @@ fn prepare_open(input: &Mesh, target: usize, resample: bool, bridge: bool) -> Re
     if input.faces.is_empty() {
         return Err(Error::BadMesh("the mesh has no faces".into()));
     }
-    let (comp, count) = bodymark_spectral::topology::connected_components(input);
-    let mut area = vec![0.0; count];
-    for (f, t) in input.faces.iter().enumerate() {
-        area[comp[t[0] as usize] as usize] += input.face_area(f);
-    }
+    let ComponentAreas {
+        comp,
+        area,
+        largest,
+    } = component_areas(input);
+    let count = area.len();
     let total: f64 = area.iter().sum();
     if !(total > 0.0) {
         return Err(Error::BadMesh("the mesh has zero surface area".into()));
     }
-    let largest = (0..count)
-        .max_by(|&a, &b| area[a].total_cmp(&area[b]).then(b.cmp(&a)))
-        .expect("at least one face");
+    let largest = largest.expect("at least one face");
     let real_components = (0..count).filter(|&c| area[c] > 0.0).count();
     let opts = BridgeOptions::default();
     let keep: Vec<bool> = (0..count)
@@ -170,22 +169,43 @@ fn prepare_open(input: &Mesh, target: usize, resample: bool, bridge: bool) -> Re
 /// The largest connected piece of `mesh` by area and the vertices it kept, `None` when the
 /// mesh is one piece with every vertex on a face.
 fn largest_piece(mesh: &Mesh) -> Option<(Mesh, Vec<u32>)> {
-    let (wc, wcount) = bodymark_spectral::topology::connected_components(mesh);
+    let ca = component_areas(mesh);
     let mut on_face = vec![false; mesh.vertex_count()];
     for t in &mesh.faces {
         for &v in t {
             on_face[v as usize] = true;
         }
     }
-    if wcount <= 1 && on_face.iter().all(|&x| x) {
+    if ca.area.len() <= 1 && on_face.iter().all(|&x| x) {
         return None;
     }
-    let mut warea = vec![0.0; wcount];
+    let largest = ca.largest?;
+    Some(mesh.submesh(|f| ca.comp[mesh.faces[f][0] as usize] as usize == largest))
+}
+
+/// The connected components of a mesh and their areas ([`component_areas`]).
+pub(crate) struct ComponentAreas {
+    /// Component of each vertex.
+    pub comp: Vec<u32>,
+    /// Surface area of each component.
+    pub area: Vec<f64>,
+    /// The component of largest area (the lowest index among equals); `None` without vertices.
+    pub largest: Option<usize>,
+}
+
+/// Connected components of `mesh` with their areas and the largest one.
+pub(crate) fn component_areas(mesh: &Mesh) -> ComponentAreas {
+    let (comp, count) = bodymark_spectral::topology::connected_components(mesh);
+    let mut area = vec![0.0; count];
     for (f, t) in mesh.faces.iter().enumerate() {
-        warea[wc[t[0] as usize] as usize] += mesh.face_area(f);
+        area[comp[t[0] as usize] as usize] += mesh.face_area(f);
     }
-    let wlargest = (0..wcount).max_by(|&a, &b| warea[a].total_cmp(&warea[b]).then(b.cmp(&a)))?;
-    Some(mesh.submesh(|f| wc[mesh.faces[f][0] as usize] as usize == wlargest))
+    let largest = (0..count).max_by(|&a, &b| area[a].total_cmp(&area[b]).then(b.cmp(&a)));
+    ComponentAreas {
+        comp,
+        area,
+        largest,
+    }
 }
 
 /// Carry working-mesh labels to every input vertex: exact at vertices the working mesh kept,
