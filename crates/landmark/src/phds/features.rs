@@ -219,8 +219,13 @@ pub fn vertex_features_with(
             Some(p) if p.len() >= k && p.vectors.nrows() == n => op
                 .set_eigenpairs(p)
                 .map_err(|e| Error::Input(format!("Laplace–Beltrami eigenpairs: {e}")))?,
+            // The segmenter's solve, with its fallbacks (looser tolerances, then the robust
+            // Laplacian) for meshes on which the strict solve does not converge.
             _ => op
-                .ensure_eigenpairs(k)
+                .set_eigenpairs(
+                    bodymark_segment::descriptors::eigenpairs(mesh, k, true)
+                        .map_err(|e| Error::Input(format!("Laplace–Beltrami eigenpairs: {e}")))?,
+                )
                 .map_err(|e| Error::Input(format!("Laplace–Beltrami eigenpairs: {e}")))?,
         }
         lb = Some((op, k));

@@ -23,6 +23,7 @@ pub mod features;
 pub mod label_field;
 pub mod part_frame;
 pub mod part_heat_diffusion;
+pub mod placement;
 mod prepare;
 mod settings;
 pub mod shape_diameter;
@@ -613,46 +614,66 @@ impl Phds {
         let diameter = approximate_diameter(mesh);
         let back = BackMap::new(input);
         let far = 3.0 * self.settings.labels.tau * diameter;
-        // One-ring refinement (a wider radius was tried: better median, but a centroid
-        // between two limbs can project onto the wrong one).
-        let (refine_radius, refine_floor) = (0.0, 0.5);
+        let place_mode = PlaceMode::from_env();
+        let areas = placement::vertex_areas(mesh);
+        let edge = mesh.mean_edge_length();
+        let faces_of = placement::vertex_faces(mesh);
         let mut landmarks = Vec::new();
         let mut missing_parts = Vec::new();
         for (r, cand) in self.regressors.iter().zip(&scores) {
             let name = catalog::landmark(&r.name)
                 .map(|d| d.name)
                 .unwrap_or("unknown");
-            let Some(&(best, pmax)) = cand
-                .iter()
-                .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
-            else {
-                missing_parts.push(name);
-                continue;
+            let (x, xb, pm) = match place_mode {
+                PlaceMode::Mode {
+                    radius_edges,
+                    floor,
+                } => {
+                    let Some(p) = placement::place(
+                        &mesh.positions,
+                        &areas,
+                        cand,
+                        &placement::PlacementOptions {
+                            radius: radius_edges * edge,
+                            floor,
+                            iterations: 30,
+                        },
+                    ) else {
+                        missing_parts.push(name);
+                        continue;
+                    };
+                    let on = placement::project_locally(mesh, &faces_of, &p.support, p.position)
+                        .map(|sp| mesh.point_at(&sp))
+                        .unwrap_or(p.position);
+                    (on, on, p.peak.max(0.0))
+                }
+                PlaceMode::ArgMax => {
+                    let Some(&(best, pmax)) = cand
+                        .iter()
+                        .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+                    else {
+                        missing_parts.push(name);
+                        continue;
+                    };
+                    let pm = pmax.max(0.0) as f64;
+                    // One-ring refinement (a wider radius was tried: better median, but a
+                    // centroid between two limbs can project onto the wrong one).
+                    let x = refine(mesh, &neighbours, cand, best, pm, 0.0, 0.5);
+                    (x, mesh.positions[best as usize], pm)
+                }
             };
-            let xb = mesh.positions[best as usize];
-            // Runner-up far from the maximum.
+            // Runner-up far from the landmark.
             let pfar = cand
                 .iter()
                 .filter(|(v, _)| (mesh.positions[*v as usize] - xb).length() > far)
                 .map(|c| c.1)
                 .fold(0.0f32, f32::max);
-            let pm = pmax.max(0.0) as f64;
             let margin = if pm > 0.0 {
                 (1.0 - pfar.max(0.0) as f64 / pm).clamp(0.0, 1.0)
             } else {
                 0.0
             };
             let confidence = (pm.min(1.0) * margin).clamp(0.0, 1.0);
-            // Refine: prediction-weighted centroid of the candidates near the maximum.
-            let x = refine(
-                mesh,
-                &neighbours,
-                cand,
-                best,
-                pm,
-                refine_radius,
-                refine_floor,
-            );
             let Some(point) = back.project(x) else {
                 continue;
             };
@@ -683,6 +704,50 @@ impl Phds {
             warnings,
             timings: Vec::new(),
         })
+    }
+}
+
+/// How a landmark is placed on its regressor's field.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PlaceMode {
+    /// The heaviest mode refined by mean shift ([`placement::place`]), kernel radius in mean
+    /// working-mesh edges.
+    Mode {
+        /// Kernel radius in mean edge lengths of the working mesh.
+        radius_edges: f64,
+        /// Score floor as a fraction of the peak.
+        floor: f64,
+    },
+    /// The arg-max vertex and its one-ring centroid (the placement before 2026-12).
+    ArgMax,
+}
+
+impl PlaceMode {
+    /// The default, or `BODYMARK_PHDS_PLACEMENT` (`argmax`, or `mode:RADIUS_EDGES:FLOOR`) for
+    /// experiments.
+    fn from_env() -> PlaceMode {
+        // Chosen on 40 held-out synthetic bodies (seed 31; not the seed-17 test set):
+        // radius 1/1.5/2/2.5/3/4 edges gave mean geodesic error 14.8/11.9/11.3/11.1/11.0/11.1
+        // mm and PCK@0.01 0.790/0.888/0.897/0.899/0.901/0.902 (arg-max: 11.3 mm, 0.884).
+        let default = PlaceMode::Mode {
+            radius_edges: 3.0,
+            floor: 0.5,
+        };
+        let Ok(v) = std::env::var("BODYMARK_PHDS_PLACEMENT") else {
+            return default;
+        };
+        let parts: Vec<&str> = v.split(':').collect();
+        match parts.as_slice() {
+            ["argmax"] => PlaceMode::ArgMax,
+            ["mode", r, f] => match (r.parse(), f.parse()) {
+                (Ok(radius_edges), Ok(floor)) => PlaceMode::Mode {
+                    radius_edges,
+                    floor,
+                },
+                _ => default,
+            },
+            _ => default,
+        }
     }
 }
 

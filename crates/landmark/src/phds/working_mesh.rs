@@ -69,9 +69,7 @@ impl WorkingMesh {
         } else {
             repaired
         };
-        let simplified = simplify(&base, target, &SimplifyOptions::default())
-            .map_err(|e| Error::Input(format!("simplifying the mesh failed: {e}")))?
-            .mesh;
+        let simplified = simplify_snapped(&base, target)?;
         let mesh = drop_needles(&simplified);
         Ok(WorkingMesh {
             mesh,
@@ -81,8 +79,67 @@ impl WorkingMesh {
     }
 }
 
-/// `mesh` without its needle faces (twice the area at most `1e-10` of the longest edge
-/// squared, which the cotangent Laplacian skips) and the vertices only they used: such a
+/// The snapping step for the simplifier's decisions: the power of two nearest below 5% of the
+/// median edge length, so that it is itself insensitive to small changes of the mesh.
+pub fn decision_grid(mesh: &Mesh) -> f64 {
+    let mut lengths: Vec<f64> = mesh
+        .faces
+        .iter()
+        .flat_map(|&[a, b, c]| [(a, b), (b, c), (c, a)])
+        .map(|(a, b)| (mesh.positions[a as usize] - mesh.positions[b as usize]).length())
+        .filter(|l| *l > 0.0 && l.is_finite())
+        .collect();
+    if lengths.is_empty() {
+        return 0.0;
+    }
+    let mid = lengths.len() / 2;
+    let median = *lengths.select_nth_unstable_by(mid, f64::total_cmp).1;
+    (0.05 * median).log2().floor().exp2()
+}
+
+/// Simplify `mesh` to about `target` vertices with every decision taken on the positions
+/// snapped to [`decision_grid`] (an absolute grid, anchored at the origin), and the kept
+/// vertices at their true positions.
+///
+/// The edge-collapse order of a quadric simplifier is a chaotic function of the positions:
+/// without the snap, 1 nm of noise on a 7k-vertex body gives a different working mesh, and
+/// every landmark moves by the difference between two triangulations (up to 2–4 cm). With it,
+/// noise below the grid leaves the working mesh's triangulation unchanged unless a coordinate
+/// crosses a grid line (probability about 2σ/grid per coordinate).
+fn simplify_snapped(mesh: &Mesh, target: usize) -> Result<Mesh> {
+    let grid = decision_grid(mesh);
+    let snapped = Mesh {
+        positions: if grid > 0.0 {
+            mesh.positions
+                .iter()
+                .map(|p| (*p / grid).round() * grid)
+                .collect()
+        } else {
+            mesh.positions.clone()
+        },
+        faces: mesh.faces.clone(),
+        ..Default::default()
+    };
+    let s = simplify(&snapped, target, &SimplifyOptions::default())
+        .map_err(|e| Error::Input(format!("simplifying the mesh failed: {e}")))?;
+    let mut out = s.mesh;
+    for (p, &o) in out.positions.iter_mut().zip(&s.original_vertex) {
+        *p = mesh.positions[o as usize];
+    }
+    Ok(out)
+}
+
+/// Faces flatter than this (twice the area over the longest edge squared, i.e. the height over
+/// the longest edge) are dropped from the working mesh.
+///
+/// Far above what invisible noise does to an exactly flat face (1 nm of noise on a 2 cm face
+/// gives about 5e-8) and far below any face that carries geometry (1e-4 is an angle of
+/// 0.006°): a flat face and its noisy copy are both dropped, so the working mesh does not
+/// depend on the noise, and no sliver with huge cotangent weights reaches the eigensolver.
+pub const NEEDLE_QUALITY: f64 = 1e-4;
+
+/// `mesh` without its needle and cap faces (flatter than [`NEEDLE_QUALITY`], which the
+/// cotangent Laplacian cannot weigh sensibly) and the vertices only they used: such a
 /// vertex would have zero lumped mass and break the eigensolver.
 fn drop_needles(mesh: &Mesh) -> Mesh {
     let needle = |f: usize| {
@@ -92,7 +149,7 @@ fn drop_needles(mesh: &Mesh) -> Mesh {
             .length_squared()
             .max(bc.length_squared())
             .max(ca.length_squared());
-        !(ab.cross(-ca).length() > 1e-10 * lmax2)
+        !(ab.cross(-ca).length() > NEEDLE_QUALITY * lmax2)
     };
     if !(0..mesh.face_count()).any(needle) {
         return mesh.clone();
