@@ -37,7 +37,7 @@ pub fn eigenpairs(mesh: &Mesh, k: usize, strict: bool) -> Result<EigenPairs> {
     if strict {
         match solve(&lb) {
             Ok(pairs) => return Ok(pairs),
-            Err(e) => log::warn!(
+            Err(e) => log::info!(
                 "eigenpairs with the default tolerances failed ({e}); retrying with looser ones"
             ),
         }
@@ -48,7 +48,7 @@ pub fn eigenpairs(mesh: &Mesh, k: usize, strict: bool) -> Result<EigenPairs> {
         Err(e) => {
             // Near-degenerate triangles can make the cotangent operator too ill-conditioned;
             // the intrinsic Delaunay (robust) Laplacian of the same mesh is not.
-            log::warn!(
+            log::info!(
                 "eigenpairs of the cotangent Laplacian failed ({e}); using the robust Laplacian"
             );
             let lb = LaplaceBeltrami::robust(mesh)

@@ -35,7 +35,7 @@ pub enum Error {
         vertices: usize,
     },
     /// The iterative eigensolver stopped before every wanted pair met the tolerance.
-    #[error("the eigensolver did not converge: {converged} of {requested} eigenpairs met the tolerance after {restarts} restarts (worst relative residual {worst_residual:.3e}); raise `EigenOptions::max_restarts`, loosen `EigenOptions::tolerance`, or check the mesh for defects")]
+    #[error("the eigensolver did not converge: {converged} of {requested} eigenpairs met the tolerance after {restarts} restarts (worst relative residual {worst_residual:.3e}); the mesh may have near-degenerate triangles or an extreme scale: repair it (`bodymark convert --repair`) or resample it (`--vertices N`)")]
     NotConverged {
         /// Pairs that met the tolerance.
         converged: usize,

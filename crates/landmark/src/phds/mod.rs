@@ -636,6 +636,7 @@ impl Phds {
                         &placement::PlacementOptions {
                             radius: radius_edges * edge,
                             floor,
+                            seed_floor: 0.9,
                             iterations: 30,
                         },
                     ) else {

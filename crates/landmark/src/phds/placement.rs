@@ -35,6 +35,10 @@ pub struct PlacementOptions {
     /// Scores at or below `floor × peak` weigh nothing; above it they weigh `score − floor ×
     /// peak` times the vertex area.
     pub floor: f64,
+    /// Only candidates scoring at least `seed_floor × peak` may seed the mode: among the
+    /// near-tied peaks the heaviest wins, and a broad plateau of middling scores never beats a
+    /// sharp peak.
+    pub seed_floor: f64,
     /// Mean-shift iterations at most.
     pub iterations: usize,
 }
@@ -119,12 +123,12 @@ pub fn place(
     } else {
         peak - 1e-9
     };
-    let pts: Vec<(u32, DVec3, f64)> = cand
+    let pts: Vec<(u32, DVec3, f64, f64)> = cand
         .iter()
         .filter(|c| (c.1 as f64) > floor)
         .map(|&(v, p)| {
             let a = areas.get(v as usize).copied().unwrap_or(0.0).max(1e-300);
-            (v, positions[v as usize], (p as f64 - floor) * a)
+            (v, positions[v as usize], (p as f64 - floor) * a, p as f64)
         })
         .collect();
     let xs: Vec<DVec3> = pts.iter().map(|p| p.1).collect();
@@ -132,8 +136,16 @@ pub fn place(
     let r2 = r * r;
     let grid = Grid::new(&xs, r);
     // The heaviest mode's seed: the largest kernel mass; ties go to the lower vertex index.
+    let seed_floor = if peak > 0.0 {
+        options.seed_floor * peak
+    } else {
+        floor
+    };
     let mut best = (f64::NEG_INFINITY, u32::MAX, 0usize);
-    for (i, &(v, x, _)) in pts.iter().enumerate() {
+    for (i, &(v, x, _, score)) in pts.iter().enumerate() {
+        if score < seed_floor {
+            continue;
+        }
         let mut m = 0.0;
         grid.near(x, |j| {
             m += pts[j].2 * biweight((xs[j] - x).length_squared(), r2)
@@ -228,6 +240,7 @@ mod tests {
         PlacementOptions {
             radius,
             floor: 0.5,
+            seed_floor: 0.9,
             iterations: 30,
         }
     }

@@ -71,7 +71,9 @@ pub fn cotan_laplacian_with_weights(mesh: &Mesh) -> (SparseMatrix, Vec<[f64; 3]>
         }
     }
     if degenerate > 0 {
-        log::warn!("cotan Laplacian: skipped {degenerate} degenerate (zero-area) faces");
+        // Debug, not a warning: pipelines call this on their own working meshes, whose
+        // flat faces the user can neither see nor act on.
+        log::debug!("cotan Laplacian: skipped {degenerate} degenerate (zero-area) faces");
     }
     (from_parts(n, cp, ri, val), weights)
 }
