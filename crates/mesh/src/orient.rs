@@ -18,9 +18,30 @@
 //! * **Units** ([`guess_units`]): the height along the up axis read as a stature in metres,
 //!   centimetres, millimetres or inches, scored under a prior of statures (adults around
 //!   1.7 m, children and partial scans 0.5–1.2 m) and of how common each unit is.
+//!
+//! Every extent is robust ([`crate::repair::outliers::robust_range`]: the 1–99 % quantiles
+//! of the vertices, widened by 20 % to keep a clean shape's true extremes), and
+//! faces with a corner outside the robust box of the vertices are left out of the moments,
+//! so that a stray vertex metres away or a far fragment moves no guess. A mesh with fewer
+//! than [`MIN_FACES`] faces is too small to be a body scan: its units are unknown and its
+//! axis guesses have a confidence of at most 0.1.
 
+use crate::repair::outliers::{robust_box, robust_range};
 use crate::{DMat3, DVec3, Mesh, Units};
 use serde::{Deserialize, Serialize};
+
+/// Fewest faces a mesh needs for a confident guess (a body scan has thousands).
+pub const MIN_FACES: usize = 100;
+
+/// The confidence cap and reason suffix for a mesh with fewer than [`MIN_FACES`] faces.
+fn too_few_faces(mesh: &Mesh) -> Option<String> {
+    (mesh.face_count() < MIN_FACES).then(|| {
+        format!(
+            "only {} face(s): too few to tell (a body scan has thousands)",
+            mesh.face_count()
+        )
+    })
+}
 
 /// A guessed direction.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -122,8 +143,20 @@ fn surface(mesh: &Mesh) -> Option<Surface> {
     let mut points = Vec::with_capacity(mesh.face_count());
     let (mut area, mut first) = (0.0, DVec3::ZERO);
     let mut second = DMat3::ZERO;
+    // Faces reaching out of the robust box (a spike, debris) are left out.
+    let inside = robust_box(mesh, |_| true).map(|b| {
+        let eps = 1e-9 * b.diagonal();
+        move |p: DVec3| {
+            p.cmpge(b.min - DVec3::splat(eps)).all() && p.cmple(b.max + DVec3::splat(eps)).all()
+        }
+    });
     for f in 0..mesh.face_count() {
         let [a, b, c] = mesh.triangle(f);
+        if let Some(inside) = &inside {
+            if !(inside(a) && inside(b) && inside(c)) {
+                continue;
+            }
+        }
         let w = 0.5 * (b - a).cross(c - a).length();
         if w.is_nan() || w <= 0.0 {
             continue;
@@ -198,10 +231,14 @@ fn slab(s: &Surface, axis: DVec3, range: (f64, f64), lo: f64, hi: f64) -> (f64, 
     (area, if area > 0.0 { mean / area } else { DVec3::ZERO })
 }
 
+/// The robust range of the vertices along `axis` ([`robust_range`]).
+fn robust_extent(mesh: &Mesh, axis: DVec3) -> Option<(f64, f64)> {
+    let mut t: Vec<f64> = mesh.positions.iter().map(|p| p.dot(axis)).collect();
+    robust_range(&mut t)
+}
+
 fn extent(s: &Surface, mesh: &Mesh, axis: DVec3) -> (f64, f64) {
-    let it = mesh.positions.iter().map(|p| p.dot(axis));
-    let min = it.clone().fold(f64::INFINITY, f64::min);
-    let max = it.fold(f64::NEG_INFINITY, f64::max);
+    let (min, max) = robust_extent(mesh, axis).unwrap_or((f64::NAN, f64::NAN));
     if min.is_finite() && max > min {
         (min, max)
     } else {
@@ -250,16 +287,30 @@ pub fn guess_up(mesh: &Mesh) -> AxisGuess {
         (true, true, false) => "longest principal axis; area centroid and feet agree on the sign",
         (true, false, _) => "longest axis; the sign cues disagree (raised arms or missing feet?)",
     };
-    AxisGuess {
+    let mut g = AxisGuess {
         axis: axis * sign,
         confidence,
         reason: reason.into(),
+    };
+    if let Some(why) = too_few_faces(mesh) {
+        g.confidence = g.confidence.min(0.1);
+        g.reason = format!("{}; {why}", g.reason);
     }
+    g
 }
 
 /// Guess the direction the body faces, perpendicular to `up` (use [`guess_up`]'s axis, or
 /// the user's). See the [module docs](self).
 pub fn guess_front(mesh: &Mesh, up: DVec3) -> AxisGuess {
+    let mut g = front(mesh, up);
+    if let Some(why) = too_few_faces(mesh) {
+        g.confidence = g.confidence.min(0.1);
+        g.reason = format!("{}; {why}", g.reason);
+    }
+    g
+}
+
+fn front(mesh: &Mesh, up: DVec3) -> AxisGuess {
     let up = up.normalize_or_zero();
     let fallback = |reason: &str| AxisGuess {
         axis: up.any_orthonormal_vector(),
@@ -344,13 +395,9 @@ pub fn guess_units(mesh: &Mesh, up: DVec3) -> UnitsGuess {
     let height = if up == DVec3::ZERO {
         0.0
     } else {
-        let it = mesh.positions.iter().map(|p| p.dot(up));
-        let min = it.clone().fold(f64::INFINITY, f64::min);
-        let max = it.fold(f64::NEG_INFINITY, f64::max);
-        if max > min {
-            max - min
-        } else {
-            0.0
+        match robust_extent(mesh, up) {
+            Some((min, max)) if max > min => max - min,
+            _ => 0.0,
         }
     };
     if height.is_nan() || height <= 0.0 || !height.is_finite() {
@@ -389,6 +436,14 @@ pub fn guess_units(mesh: &Mesh, up: DVec3) -> UnitsGuess {
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .expect("four units");
     let h_m = height * units.to_metres().expect("known");
+    if let Some(why) = too_few_faces(mesh) {
+        return UnitsGuess {
+            units: Units::Unknown,
+            confidence: 0.0,
+            height,
+            reason: format!("{why}; give the units"),
+        };
+    }
     if total <= 0.0 || !(0.3..=3.0).contains(&h_m) {
         return UnitsGuess {
             units: Units::Unknown,

@@ -4,7 +4,9 @@
 //! Steps, in order (each can be switched off in [`RepairOptions`]):
 //! 1. **validate** – non-finite coordinates and out-of-range indices are errors;
 //! 2. **merge** coincident vertices: clusters of vertices linked by pairs closer than
-//!    `merge_tolerance × bounding-box diagonal` become their lowest-index vertex;
+//!    `merge_tolerance ×` the median edge length become their lowest-index vertex (a robust
+//!    scale: a stray vertex kilometres away blows up the bounding box, not the median edge);
+//! 2b. **spikes** moved back to the median of their neighbours (see [`outliers`]);
 //! 3. **degenerate faces** dropped: repeated corners (often created by step 2) and zero area
 //!    (twice the area below `1e-12 ×` the squared longest edge, i.e. collinear corners);
 //! 4. **duplicate faces** dropped (same three vertices in any order or orientation);
@@ -15,9 +17,13 @@
 //!    each patch turned outwards when its enclosed volume is negative (closed patches, or
 //!    open ones whose volume is at least 1 % of a sphere of the same area, such as a scan with
 //!    holes);
-//! 7. **small components** (by area, relative to the whole surface) removed; the largest is
+//! 7. **small components** (by area, relative to the whole surface) and **far debris**
+//!    (small components far from the largest, [`outliers::is_far`]) removed; the largest is
 //!    always kept;
-//! 8. **unreferenced vertices** removed.
+//! 8. **unreferenced vertices** removed (isolated input vertices are counted apart).
+//!
+//! The outliers (isolated vertices, spikes, debris) are summed up in
+//! [`RepairReport::outliers`].
 //!
 //! The report also counts the boundary loops (holes) left, with their lengths. Holes are not
 //! filled. [`RepairReport::vertex_map`] maps every output vertex to an input vertex.
@@ -41,12 +47,23 @@ use crate::{DVec3, Error, Mesh, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
+pub mod outliers;
+pub use outliers::{OutlierOptions, OutlierReport};
+
 /// Which repairs to run, and their thresholds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct RepairOptions {
-    /// Merge vertices closer than this fraction of the bounding-box diagonal
-    /// (default `1e-6`; `0` merges only identical positions; negative disables merging).
+    /// Merge vertices closer than this fraction of the median edge length
+    /// ([`outliers::median_edge_length`]; default `1e-4`; `0` merges only identical
+    /// positions; negative disables merging).
     pub merge_tolerance: f64,
+    /// Move spike vertices back to the median of their neighbours (default `true`).
+    pub relocate_spikes: bool,
+    /// Remove components far from the largest one (debris; default `true`).
+    pub remove_far_components: bool,
+    /// Thresholds for spikes and far debris.
+    pub outliers: OutlierOptions,
     /// Drop faces with repeated corners or zero area (default `true`).
     pub remove_degenerate: bool,
     /// Drop duplicate faces (default `true`).
@@ -69,7 +86,10 @@ pub struct RepairOptions {
 impl Default for RepairOptions {
     fn default() -> Self {
         RepairOptions {
-            merge_tolerance: 1e-6,
+            merge_tolerance: 1e-4,
+            relocate_spikes: true,
+            remove_far_components: true,
+            outliers: OutlierOptions::default(),
             remove_degenerate: true,
             remove_duplicate_faces: true,
             split_non_manifold: true,
@@ -89,6 +109,9 @@ pub struct RepairReport {
     pub input_vertices: usize,
     /// Faces of the input.
     pub input_faces: usize,
+    /// Median edge length of the input (mesh units): the scale of the merge distance.
+    #[serde(default)]
+    pub median_edge_length: f64,
     /// Absolute merge distance used (mesh units).
     pub merge_distance: f64,
     /// Step 2: vertices merged into another (coincident) vertex.
@@ -119,8 +142,12 @@ pub struct RepairReport {
     pub removed_component_areas: Vec<f64>,
     /// Step 7: faces removed with them.
     pub faces_removed_with_components: usize,
-    /// Step 8: unreferenced vertices removed.
+    /// Step 8: unreferenced vertices removed (isolated input vertices and those left over by
+    /// the merge and the component removal).
     pub unreferenced_vertices_removed: usize,
+    /// Isolated vertices, spikes and debris (steps 2b, 7 and 8).
+    #[serde(default)]
+    pub outliers: OutlierReport,
     /// Vertices of the output.
     pub output_vertices: usize,
     /// Faces of the output.
@@ -146,6 +173,7 @@ impl RepairReport {
     /// Whether any step changed the mesh.
     pub fn changed(&self) -> bool {
         self.vertices_merged
+            + self.outliers.spike_vertices
             + self.degenerate_faces_removed
             + self.zero_area_faces_removed
             + self.duplicate_faces_removed
@@ -167,8 +195,17 @@ impl RepairReport {
         say(
             self.vertices_merged,
             format!(
-                "merged {} coincident vertices (within {:.3e})",
-                self.vertices_merged, self.merge_distance
+                "merged {} coincident vertices (within {:.3e}, 1e-4 of the median edge {:.3e})",
+                self.vertices_merged, self.merge_distance, self.median_edge_length
+            ),
+        );
+        let o = &self.outliers;
+        say(
+            o.spike_vertices,
+            format!(
+                "moved {} spike vertices back to the median of their neighbours (the farthest \
+                 stood {:.4} from them)",
+                o.spike_vertices, o.spike_max_offset
             ),
         );
         say(
@@ -210,15 +247,32 @@ impl RepairReport {
         say(
             self.components_removed,
             format!(
-                "removed {} small components ({} faces) of {}",
-                self.components_removed, self.faces_removed_with_components, self.components_found
+                "removed {} of {} components as debris ({} small, {} far from the body; {} \
+                 vertices, {} faces, {:.3}% of the area)",
+                self.components_removed,
+                self.components_found,
+                self.components_removed - o.far_components,
+                o.far_components,
+                o.debris_vertices,
+                self.faces_removed_with_components,
+                100.0 * o.debris_area_fraction
             ),
         );
         say(
-            self.unreferenced_vertices_removed,
+            o.isolated_vertices,
             format!(
-                "removed {} unreferenced vertices",
-                self.unreferenced_vertices_removed
+                "removed {} isolated vertices (used by no face of the input)",
+                o.isolated_vertices
+            ),
+        );
+        let left_over = self
+            .unreferenced_vertices_removed
+            .saturating_sub(o.isolated_vertices);
+        say(
+            left_over,
+            format!(
+                "removed {left_over} vertices left on no face by the merge and the component \
+                 removal"
             ),
         );
         out
@@ -360,16 +414,31 @@ pub fn repair(mesh: Mesh, options: &RepairOptions) -> Result<(Mesh, RepairReport
     };
     let nv = mesh.vertex_count();
     let nf = mesh.face_count();
+    {
+        let mut used = vec![false; nv];
+        for f in &mesh.faces {
+            for &v in f {
+                used[v as usize] = true;
+            }
+        }
+        report.outliers.isolated_vertices = used.iter().filter(|&&u| !u).count();
+    }
+    let total_area = mesh.area();
     let mut w = Work {
         mesh,
         vertex_map: (0..nv as u32).collect(),
         face_map: (0..nf as u32).collect(),
         flipped: vec![false; nf],
     };
+    report.median_edge_length = outliers::median_edge_length(&w.mesh).unwrap_or(0.0);
     if options.merge_tolerance >= 0.0 && nv > 0 {
-        let diag = w.mesh.bounding_box().map_or(0.0, |b| b.diagonal());
-        report.merge_distance = options.merge_tolerance * diag;
+        report.merge_distance = options.merge_tolerance * report.median_edge_length;
         report.vertices_merged = merge_vertices(&mut w, report.merge_distance);
+    }
+    if options.relocate_spikes {
+        let (n, largest) = outliers::relocate_spikes(&mut w.mesh, &options.outliers);
+        report.outliers.spike_vertices = n;
+        report.outliers.spike_max_offset = largest;
     }
     if options.remove_degenerate {
         let m = &w.mesh;
@@ -448,15 +517,35 @@ pub fn repair(mesh: Mesh, options: &RepairOptions) -> Result<(Mesh, RepairReport
         report.components_found = comps.len();
         let total: f64 = comps.iter().map(|c| c.area).sum();
         let mut remove = vec![false; comps.len()];
+        let mut far = vec![false; comps.len()];
         for (i, c) in comps.iter().enumerate().skip(1) {
             remove[i] = options.keep_largest_only || c.area < options.min_component_area * total;
         }
+        if options.remove_far_components && comps.len() > 1 {
+            far = far_components(&w.mesh, t, &options.outliers, total);
+            for (r, f) in remove.iter_mut().zip(&far).skip(1) {
+                *r |= *f;
+            }
+        }
         if remove.iter().any(|&r| r) {
+            let mut removed_area = 0.0;
             for (i, c) in comps.iter().enumerate() {
                 if remove[i] {
                     report.components_removed += 1;
                     report.removed_component_areas.push(c.area);
+                    report.outliers.debris_components += 1;
+                    report.outliers.debris_vertices += c.vertex_count;
+                    // Far pieces that the area rule would have removed anyway count as small.
+                    let small =
+                        options.keep_largest_only || c.area < options.min_component_area * total;
+                    if far[i] && !small {
+                        report.outliers.far_components += 1;
+                    }
+                    removed_area += c.area;
                 }
+            }
+            if total_area > 0.0 {
+                report.outliers.debris_area_fraction = removed_area / total_area;
             }
             let fc = t.face_component();
             report.faces_removed_with_components = w.keep_faces(|f| !remove[fc[f] as usize]);
@@ -478,6 +567,41 @@ pub fn repair(mesh: Mesh, options: &RepairOptions) -> Result<(Mesh, RepairReport
     report.face_map = w.face_map;
     w.mesh.validate()?;
     Ok((w.mesh, report))
+}
+
+/// Which components (the largest first, as [`Topology::components`] orders them) are far
+/// debris: smaller than `far_max_area` of `total` and far from the largest component's
+/// robust box ([`outliers::is_far`]). The largest is never far.
+fn far_components(mesh: &Mesh, t: &Topology, o: &OutlierOptions, total: f64) -> Vec<bool> {
+    let comps = t.components();
+    let fc = t.face_component();
+    let mut in_main = vec![false; mesh.vertex_count()];
+    let mut boxes: Vec<Option<crate::Aabb>> = vec![None; comps.len()];
+    for (f, tri) in mesh.faces.iter().enumerate() {
+        let c = fc[f] as usize;
+        for &v in tri {
+            let p = mesh.positions[v as usize];
+            if c == 0 {
+                in_main[v as usize] = true;
+            }
+            let b = boxes[c].get_or_insert(crate::Aabb { min: p, max: p });
+            b.min = b.min.min(p);
+            b.max = b.max.max(p);
+        }
+    }
+    let Some(main) = outliers::robust_box(mesh, |v| in_main[v]) else {
+        return vec![false; comps.len()];
+    };
+    comps
+        .iter()
+        .zip(&boxes)
+        .enumerate()
+        .map(|(i, (c, b))| {
+            i > 0
+                && c.area < o.far_max_area * total
+                && b.as_ref().is_some_and(|b| outliers::is_far(b, &main, o))
+        })
+        .collect()
 }
 
 /// Merge vertices closer than `dist` (clusters of vertices linked by such pairs; each

@@ -384,6 +384,7 @@ impl Segmenter {
             }
         };
         let mut warnings: Vec<Warning> = w.component_warning().into_iter().collect();
+        warnings.extend(w.spike_warning());
         let mesh = &w.mesh;
         let graph = MeshGraph::new(mesh);
         let keep = self.payload.options.keep_eigenpairs;

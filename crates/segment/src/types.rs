@@ -193,6 +193,16 @@ pub enum Warning {
         /// Details.
         reason: String,
     },
+    /// Spike vertices (far off the surface their neighbours span) were moved back to the
+    /// median of their neighbours before segmenting.
+    Spikes {
+        /// How many.
+        #[serde(default)]
+        count: usize,
+        /// How far the farthest stood from its neighbours (mesh units).
+        #[serde(default)]
+        max_offset: f64,
+    },
 }
 
 impl fmt::Display for Warning {
@@ -270,6 +280,10 @@ impl fmt::Display for Warning {
             Warning::AmbiguousExtremities { reason } => {
                 write!(f, "head, hands and feet could not be told apart with confidence ({reason})")
             }
+            Warning::Spikes { count, max_offset } => write!(
+                f,
+                "{count} spike vertex(es) (up to {max_offset:.4} off the surface) were moved back to their neighbours before segmenting"
+            ),
         }
     }
 }

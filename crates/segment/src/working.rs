@@ -29,6 +29,9 @@ pub struct Working {
     /// vertices from `filled.first_vertex` and faces from `filled.first_face` on are not on
     /// the input surface (their `input_vertex` is `None`).
     pub filled: Filled,
+    /// Spike vertices of the input moved back onto the surface before anything else
+    /// ([`bodymark_mesh::repair::outliers`]), and the farthest one's offset.
+    pub spikes: (usize, f64),
 }
 
 impl Working {
@@ -42,6 +45,12 @@ impl Working {
                 other_area_fraction: other,
             },
         )
+    }
+
+    /// A warning when spike vertices of the input were moved back onto the surface.
+    pub fn spike_warning(&self) -> Option<Warning> {
+        let (count, max_offset) = self.spikes;
+        (count > 0).then_some(Warning::Spikes { count, max_offset })
     }
 }
 
@@ -81,6 +90,11 @@ fn prepare_open(input: &Mesh, target: usize, resample: bool, bridge: bool) -> Re
     if input.faces.is_empty() {
         return Err(Error::BadMesh("the mesh has no faces".into()));
     }
+    // Spikes first: a vertex metres off the surface would wreck every later step.
+    let outliers = bodymark_mesh::repair::OutlierOptions::default();
+    let despiked = bodymark_mesh::repair::outliers::without_spikes(input, &outliers);
+    let spikes = despiked.as_ref().map_or((0, 0.0), |d| (d.1, d.2));
+    let input = despiked.as_ref().map_or(input, |d| &d.0);
     let ComponentAreas {
         comp,
         area,
@@ -136,6 +150,7 @@ fn prepare_open(input: &Mesh, target: usize, resample: bool, bridge: bool) -> Re
             components: (real_components, (1.0 - inside / total).max(0.0)),
             bridged,
             filled: Filled::default(),
+            spikes,
         }
     };
     if !resample {

@@ -13,8 +13,10 @@ use std::path::{Path, PathBuf};
 ///
 /// Reads IN (.ply, .obj, .off, .stl, optionally .gz), and writes OUT in the format of its
 /// extension (.ply binary, .obj, .off, .stl binary). With --repair, coincident vertices are
-/// merged, degenerate and duplicate faces dropped, non-manifold edges and vertices split,
-/// orientation made consistent and outward, small components and unused vertices removed.
+/// merged, spike vertices moved back onto the surface, degenerate and duplicate faces
+/// dropped, non-manifold edges and vertices split, orientation made consistent and outward,
+/// small and far components (debris) and unused vertices removed; every change is counted on
+/// stderr.
 /// With --vertices N the mesh is simplified (or subdivided, then simplified) to about N
 /// vertices; the kept vertices are vertices of the input. OUT is never IN, and an existing
 /// OUT is only replaced with --force.
@@ -30,7 +32,11 @@ pub struct Args {
     /// The file to write; its extension picks the format (.ply, .obj, .off, .stl).
     #[arg(value_name = "OUT")]
     pub output: PathBuf,
-    /// Repair the mesh before writing (see above).
+    /// Repair the mesh before writing: merge coincident vertices (within 1e-4 of the median
+    /// edge length), move spike vertices back to their neighbours, drop degenerate and
+    /// duplicate faces, split non-manifold edges and vertices, orient the faces consistently
+    /// outward, remove small and far components (debris) and unused vertices. Each change is
+    /// counted in one line on stderr.
     #[arg(long)]
     pub repair: bool,
     /// With --repair: remove components smaller than this fraction of the total area.
@@ -44,6 +50,10 @@ pub struct Args {
     /// With --repair: keep only the largest component.
     #[arg(long, requires = "repair")]
     pub largest_only: bool,
+    /// With --repair: leave spike vertices where they are and keep components far from the
+    /// body (only the other repairs are made).
+    #[arg(long, requires = "repair")]
+    pub keep_outliers: bool,
     /// Resample to about N vertices (simplify a finer mesh; subdivide, then simplify, a
     /// coarser one).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(4..))]
@@ -151,6 +161,8 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         let opts = RepairOptions {
             min_component_area: args.min_component_area,
             keep_largest_only: args.largest_only,
+            relocate_spikes: !args.keep_outliers,
+            remove_far_components: !args.keep_outliers,
             ..Default::default()
         };
         let (fixed, report) = repair(mesh, &opts)
@@ -159,9 +171,17 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         let lines = report.lines();
         if lines.is_empty() {
             log::info!("repair: nothing to fix");
-        }
-        for l in lines {
-            log::warn!("repair: {l}");
+        } else {
+            for l in lines {
+                log::warn!("repair: {l}");
+            }
+            log::warn!(
+                "repair: {} → {} vertices, {} → {} faces",
+                report.input_vertices,
+                report.output_vertices,
+                report.input_faces,
+                report.output_faces
+            );
         }
         if report.boundary_loops > 0 {
             log::warn!(

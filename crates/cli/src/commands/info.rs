@@ -4,7 +4,7 @@ use super::Global;
 use anyhow::Context;
 use bodymark_mesh::io::{self, ReadInfo};
 use bodymark_mesh::orient::{self, AxisGuess};
-use bodymark_mesh::repair::{find_defects, Defects};
+use bodymark_mesh::repair::{find_defects, repair, Defects, OutlierReport, RepairOptions};
 use bodymark_mesh::topology::{Topology, TopologySummary};
 use bodymark_mesh::{DVec3, Mesh, Units};
 use serde::Serialize;
@@ -14,8 +14,10 @@ use std::path::PathBuf;
 ///
 /// Reads MESH and prints its size, attributes, connected components, boundary loops (holes),
 /// non-manifold edges and vertices, orientation problems, degenerate and duplicate faces,
-/// area, volume (when closed), bounding box, and guesses of its units, up axis and front.
-/// Nothing is changed; `bodymark convert --repair` fixes what can be fixed.
+/// outliers (isolated vertices, spikes, debris pieces), area, volume (when closed), bounding
+/// box, and guesses of its units, up axis and front (made on the mesh without its outliers,
+/// from robust extents). Nothing is changed; `bodymark convert --repair` fixes what can be
+/// fixed.
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Examples:\n  \
     bodymark info scan.ply\n  \
@@ -142,6 +144,9 @@ pub struct Report {
     pub topology: TopologySummary,
     /// Defects.
     pub defects: Defects,
+    /// Outliers that `convert --repair` (and every detection) fixes first: isolated vertices,
+    /// spikes, debris components; `null` when the mesh cannot be repaired at all.
+    pub outliers: Option<OutlierReport>,
     /// Surface area (mesh units²).
     pub area: f64,
     /// Enclosed volume (mesh units³) when the mesh is closed and consistently oriented.
@@ -194,9 +199,18 @@ pub fn report(
     let topology = t.summary();
     let volume =
         (topology.closed && topology.inconsistent_edges == 0).then(|| mesh.signed_volume());
+    // The guesses look at the mesh as the pipeline will: without spikes and debris.
+    let bare = Mesh {
+        positions: mesh.positions.clone(),
+        faces: mesh.faces.clone(),
+        ..Default::default()
+    };
+    let repaired = repair(bare, &RepairOptions::default()).ok();
+    let outliers = repaired.as_ref().map(|r| r.1.outliers.clone());
+    let clean = repaired.as_ref().map_or(mesh, |r| &r.0);
     let up = match up {
         Some(a) => given(a, "--up"),
-        None => guessed(orient::guess_up(mesh)),
+        None => guessed(orient::guess_up(clean)),
     };
     let up_axis = DVec3::from_array(up.axis);
     let front = match front {
@@ -208,9 +222,9 @@ pub fn report(
             }
             d
         }
-        None => guessed(orient::guess_front(mesh, up_axis)),
+        None => guessed(orient::guess_front(clean, up_axis)),
     };
-    let ug = orient::guess_units(mesh, up_axis);
+    let ug = orient::guess_units(clean, up_axis);
     let units = match units {
         Some(u) => UnitsReport {
             units: u,
@@ -234,6 +248,7 @@ pub fn report(
         has_colors: mesh.colors.is_some(),
         has_labels: mesh.labels.is_some(),
         defects: find_defects(mesh, &t),
+        outliers,
         topology,
         area: mesh.area(),
         volume,
@@ -413,6 +428,27 @@ pub fn text(r: &Report) -> String {
             "{} coincident, {} unused",
             d.coincident_vertices, d.isolated_vertices
         ),
+    );
+    row(
+        &mut s,
+        "outliers",
+        match &r.outliers {
+            None => "— (the mesh cannot be repaired)".into(),
+            Some(o) => format!(
+                "{} isolated vertices, {} spikes, {} debris components ({} vertices, {:.2}% of \
+                 the area){}",
+                o.isolated_vertices,
+                o.spike_vertices,
+                o.debris_components,
+                o.debris_vertices,
+                100.0 * o.debris_area_fraction,
+                if o.is_empty() {
+                    String::new()
+                } else {
+                    "; convert --repair fixes them".into()
+                }
+            ),
+        },
     );
     row(
         &mut s,

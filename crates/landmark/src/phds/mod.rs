@@ -574,7 +574,7 @@ impl Phds {
         };
         let mesh = &working.mesh;
         let n = mesh.vertex_count();
-        let mut warnings = Vec::new();
+        let mut warnings: Vec<String> = working.outlier_warning().into_iter().collect();
         if working.dropped_area_fraction > 0.02 {
             warnings.push(format!(
                 "{:.1}% of the surface was in small disconnected pieces and was ignored",

@@ -3,7 +3,7 @@
 
 use crate::{Error, Result};
 use bodymark_mesh::bvh::Bvh;
-use bodymark_mesh::repair::{repair, RepairOptions};
+use bodymark_mesh::repair::{repair, OutlierReport, RepairOptions};
 use bodymark_mesh::simplify::{simplify, SimplifyOptions};
 use bodymark_mesh::subdivide::subdivide_to;
 use bodymark_mesh::{DVec3, Mesh, SurfacePoint};
@@ -20,11 +20,14 @@ pub struct WorkingMesh {
     pub input_vertices: usize,
     /// Components dropped by the repair (debris), as a fraction of the input's area.
     pub dropped_area_fraction: f64,
+    /// Isolated vertices, spikes and debris the repair fixed before anything else.
+    pub outliers: OutlierReport,
 }
 
 impl WorkingMesh {
-    /// Repair `input` (merge duplicates, drop degenerate faces and components under 1% of the
-    /// area, orient outwards) and resample it to about `target` vertices: meshoptimizer
+    /// Repair `input` (merge duplicates, move spike vertices back, drop degenerate faces,
+    /// components under 1% of the area and far debris, orient outwards; the outliers are
+    /// counted in [`WorkingMesh::outliers`]) and resample it to about `target` vertices: meshoptimizer
     /// simplification for finer meshes, 1-to-4 subdivision then simplification for coarser
     /// ones. The mesh's own units and orientation are kept.
     ///
@@ -53,7 +56,7 @@ impl WorkingMesh {
         if !(total > 0.0) {
             return Err(Error::Input("the mesh has no surface area".into()));
         }
-        let (repaired, _report) = repair(bare, &RepairOptions::default())
+        let (repaired, report) = repair(bare, &RepairOptions::default())
             .map_err(|e| Error::Input(format!("repairing the mesh failed: {e}")))?;
         let dropped = (1.0 - repaired.area() / total).max(0.0);
         if repaired.face_count() < MIN_FACES {
@@ -77,7 +80,16 @@ impl WorkingMesh {
             mesh,
             input_vertices: input.vertex_count(),
             dropped_area_fraction: dropped,
+            outliers: report.outliers,
         })
+    }
+
+    /// A warning for the prediction when the repair found outliers, e.g. "before detection:
+    /// 1 spike vertex … moved back onto the surface".
+    pub fn outlier_warning(&self) -> Option<String> {
+        self.outliers
+            .summary()
+            .map(|s| format!("before detection: {s}"))
     }
 }
 

@@ -150,3 +150,61 @@ fn non_bodies_get_low_confidence_and_no_panic() {
     assert!(guess_up(&flat).axis.dot(DVec3::X).abs() > 0.99);
     let _ = guess_frame(&flat);
 }
+
+#[test]
+fn a_single_triangle_or_a_tiny_mesh_has_unknown_units() {
+    // A 1.7-unit triangle used to come out as metres with confidence 1.00.
+    let tri = Mesh::new(
+        vec![
+            DVec3::ZERO,
+            DVec3::new(0.3, 0.0, 0.0),
+            DVec3::new(0.0, 0.0, 1.7),
+        ],
+        vec![[0, 1, 2]],
+    )
+    .unwrap();
+    let g = guess_units(&tri, DVec3::Z);
+    assert_eq!((g.units, g.confidence), (Units::Unknown, 0.0), "{g:?}");
+    assert!(g.reason.contains("1 face"), "{}", g.reason);
+    assert!(guess_up(&tri).confidence <= 0.1);
+    assert!(guess_front(&tri, DVec3::Z).confidence <= 0.1);
+    // 80 faces: still too few.
+    let small = shapes::icosphere(0.85, 1);
+    assert!(small.face_count() < MIN_FACES);
+    assert_eq!(guess_units(&small, DVec3::Z).units, Units::Unknown);
+}
+
+#[test]
+fn a_stray_vertex_or_far_debris_moves_no_guess() {
+    let body = stick_body();
+    for stray in [
+        DVec3::new(0.0, 0.0, 3.0),
+        DVec3::new(3.0, 0.0, 0.0),
+        DVec3::new(0.0, 0.0, 10_000.0),
+    ] {
+        let mut m = body.clone();
+        m.positions[7] += stray;
+        let up = guess_up(&m);
+        assert_eq!(up.axis, DVec3::Z, "{stray}: {up:?}");
+        let g = guess_units(&m, up.axis);
+        assert_eq!(g.units, Units::Metres, "{stray}: {g:?}");
+        assert!((g.height - 1.705).abs() < 0.01, "{stray}: {g:?}");
+        assert_eq!(guess_front(&m, up.axis).axis, DVec3::X, "{stray}");
+    }
+    // A small far cluster of triangles 2 m away (a tripod foot, a speck of dust).
+    let mut m = body.clone();
+    let speck = shapes::icosphere(0.02, 0); // 12 vertices, 0.45 % of them
+    let base = m.positions.len() as u32;
+    m.positions.extend(
+        speck
+            .positions
+            .iter()
+            .map(|p| *p + DVec3::new(0.0, 2.0, 2.5)),
+    );
+    m.faces
+        .extend(speck.faces.iter().map(|f| f.map(|v| v + base)));
+    let g = guess_units(&m, DVec3::Z);
+    assert_eq!(g.units, Units::Metres, "{g:?}");
+    assert!((g.height - 1.705).abs() < 0.01, "{g:?}");
+    assert_eq!(guess_up(&m).axis, DVec3::Z);
+}

@@ -288,8 +288,12 @@ fn non_manifold_fan_edge_is_split() {
     }
     let before = Topology::new(&m);
     assert_eq!(before.non_manifold_edges().len(), 2);
+    // The fin's tip stands 20× its base edge off the sphere (a spike) and the book is far
+    // debris: both outlier steps are off here, to see the split alone.
     let opts = RepairOptions {
         min_component_area: 0.0,
+        relocate_spikes: false,
+        remove_far_components: false,
         ..Default::default()
     };
     let (out, r) = repair(m.clone(), &opts).unwrap();
@@ -349,9 +353,11 @@ fn small_components_are_removed_by_area() {
     assert_eq!(r.unreferenced_vertices_removed, small.vertex_count());
     assert!((r.removed_component_areas[0] - small.area()).abs() < 1e-12);
     assert_eq!(out.vertex_count(), base as usize);
-    // Threshold off: both kept; keep_largest_only: removed whatever its size.
+    // Threshold and far-debris removal off: both kept; keep_largest_only: removed whatever
+    // its size.
     let keep_all = RepairOptions {
         min_component_area: 0.0,
+        remove_far_components: false,
         ..Default::default()
     };
     assert_eq!(repair(m.clone(), &keep_all).unwrap().1.output_components, 2);
@@ -473,4 +479,161 @@ fn report_serialises_without_the_maps() {
     let j = serde_json::to_value(&r).unwrap();
     assert_eq!(j["output_vertices"], 42);
     assert!(j.get("vertex_map").is_none() && j.get("face_map").is_none());
+}
+
+/// A 1.7 m tall closed "body" in metres: an ellipsoid of 10 242 vertices whose shortest edges
+/// (a few mm) are well below 1 cm, up +z.
+fn ellipsoid_body() -> Mesh {
+    let mut m = shapes::icosphere(1.0, 5);
+    for p in &mut m.positions {
+        *p = DVec3::new(p.x * 0.15, p.y * 0.25, p.z * 0.85 + 0.85);
+    }
+    m
+}
+
+#[test]
+fn stray_vertices_3_m_and_10_km_away_are_moved_back_and_merge_nothing() {
+    // Before: the merge distance was 1e-6 of the bounding-box diagonal, which the 10 km
+    // vertex made 1 cm: thousands of real vertices were merged away.
+    let body = ellipsoid_body();
+    let n = body.vertex_count();
+    let mut m = body.clone();
+    let (a, b) = (100usize, 5000usize);
+    m.positions[a] += DVec3::new(3.0, 0.0, 0.0);
+    m.positions[b] += DVec3::new(0.0, 0.0, 10_000.0);
+    let (out, r) = repair(m.clone(), &RepairOptions::default()).unwrap();
+    assert_eq!(r.outliers.spike_vertices, 2, "{:?}", r.lines());
+    assert!(r.outliers.spike_max_offset > 9_000.0);
+    assert_eq!(r.vertices_merged, 0, "{:?}", r.lines());
+    assert_eq!(out.vertex_count(), n);
+    assert_eq!(out.face_count(), body.face_count());
+    assert!(r.closed);
+    // Only the two spikes moved, and they are back within an edge of where they were.
+    let mut moved = Vec::new();
+    for (v, &o) in r.vertex_map.iter().enumerate() {
+        if out.positions[v] != m.positions[o as usize] {
+            moved.push(o as usize);
+        }
+    }
+    moved.sort_unstable();
+    assert_eq!(moved, vec![a, b]);
+    let edge = r.median_edge_length;
+    assert!(edge > 0.005 && edge < 0.05, "median edge {edge}");
+    for (v, &o) in r.vertex_map.iter().enumerate() {
+        if moved.contains(&(o as usize)) {
+            assert!(out.positions[v].distance(body.positions[o as usize]) < 2.0 * edge);
+        }
+    }
+    let text = r.lines().join("\n");
+    assert!(text.contains("2 spike vertices"), "{text}");
+    // Units and up from the mesh with its strays: still a 1.7 m body standing along +z.
+    let up = crate::orient::guess_up(&m);
+    assert!(up.axis.dot(DVec3::Z).abs() > 0.99, "{up:?}");
+    let u = crate::orient::guess_units(&m, DVec3::Z);
+    assert_eq!(u.units, crate::Units::Metres, "{u:?}");
+    assert!((u.height - 1.7).abs() < 0.01, "{u:?}");
+}
+
+#[test]
+fn clean_noisy_and_fan_capped_meshes_have_no_spikes() {
+    use rand::{Rng, SeedableRng};
+    // Noise of a quarter of an edge on every vertex.
+    let mut m = ellipsoid_body();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    for p in &mut m.positions {
+        *p += DVec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        ) * 0.003;
+    }
+    assert!(outliers::find_spikes(&m, &OutlierOptions::default()).is_empty());
+    // A tube with 400 short rim edges closed by a fan from each centre: long spokes (60× the
+    // rim edges) but the centre sits in the middle of its ring.
+    let k = 400u32;
+    let mut tube = Mesh::default();
+    for ring in 0..2 {
+        for i in 0..k {
+            let t = std::f64::consts::TAU * i as f64 / k as f64;
+            tube.positions
+                .push(DVec3::new(t.cos(), t.sin(), 0.02 * ring as f64));
+        }
+    }
+    tube.positions.push(DVec3::ZERO);
+    tube.positions.push(DVec3::new(0.0, 0.0, 0.02));
+    for i in 0..k {
+        let j = (i + 1) % k;
+        tube.faces.push([i, j, k + j]);
+        tube.faces.push([i, k + j, k + i]);
+        tube.faces.push([2 * k, j, i]);
+        tube.faces.push([2 * k + 1, k + i, k + j]);
+    }
+    tube.validate().unwrap();
+    assert!(outliers::find_spikes(&tube, &OutlierOptions::default()).is_empty());
+    let (_, r) = repair(tube, &RepairOptions::default()).unwrap();
+    assert!(r.outliers.is_empty(), "{:?}", r.outliers);
+}
+
+#[test]
+fn far_debris_is_removed_and_counted_near_pieces_are_kept() {
+    let body = ellipsoid_body();
+    let total = body.area();
+    // A piece of 2 % of the area (above the 1 % small-component threshold) 2 m away, and one
+    // of the same size next to the body (a hand cut off by a scanner hole).
+    let piece = shapes::icosphere((0.02 * total / (4.0 * std::f64::consts::PI)).sqrt(), 2);
+    let mut m = body.clone();
+    let add = |m: &mut Mesh, at: DVec3| {
+        let base = m.positions.len() as u32;
+        m.positions.extend(piece.positions.iter().map(|p| *p + at));
+        m.faces
+            .extend(piece.faces.iter().map(|f| f.map(|v| v + base)));
+    };
+    add(&mut m, DVec3::new(2.3, 0.0, 0.85));
+    add(&mut m, DVec3::new(0.35, 0.0, 0.85));
+    m.positions.push(DVec3::new(0.0, 50.0, 0.0)); // an isolated vertex
+    let (out, r) = repair(m, &RepairOptions::default()).unwrap();
+    let o = &r.outliers;
+    assert_eq!(
+        (o.debris_components, o.far_components, o.isolated_vertices),
+        (1, 1, 1),
+        "{o:?}"
+    );
+    assert_eq!(o.debris_vertices, piece.vertex_count());
+    assert!(
+        (o.debris_area_fraction - 0.02 / 1.04).abs() < 0.002,
+        "{o:?}"
+    );
+    assert_eq!(
+        out.vertex_count(),
+        body.vertex_count() + piece.vertex_count()
+    );
+    assert_eq!(r.output_components, 2);
+    let s = o.summary().unwrap();
+    assert!(
+        s.contains("1 debris piece")
+            && s.contains("1 far from the body")
+            && s.contains("1 isolated vertex"),
+        "{s}"
+    );
+    // The old behaviour is one switch away.
+    let keep = RepairOptions {
+        remove_far_components: false,
+        ..Default::default()
+    };
+    let m2 = {
+        let mut m = body.clone();
+        add(&mut m, DVec3::new(2.3, 0.0, 0.85));
+        m
+    };
+    assert_eq!(repair(m2, &keep).unwrap().1.output_components, 2);
+}
+
+#[test]
+fn robust_range_ignores_a_few_far_values_but_keeps_true_extremes() {
+    let mut v: Vec<f64> = (0..1000).map(|i| i as f64 / 999.0).collect();
+    assert_eq!(outliers::robust_range(&mut v.clone()), Some((0.0, 1.0)));
+    v.push(1e6);
+    v.push(-40.0);
+    assert_eq!(outliers::robust_range(&mut v), Some((0.0, 1.0)));
+    assert_eq!(outliers::robust_range(&mut []), None);
 }
