@@ -423,7 +423,6 @@ pub fn repair(mesh: Mesh, options: &RepairOptions) -> Result<(Mesh, RepairReport
         }
         report.outliers.isolated_vertices = used.iter().filter(|&&u| !u).count();
     }
-    let total_area = mesh.area();
     let mut w = Work {
         mesh,
         vertex_map: (0..nv as u32).collect(),
@@ -544,8 +543,8 @@ pub fn repair(mesh: Mesh, options: &RepairOptions) -> Result<(Mesh, RepairReport
                     removed_area += c.area;
                 }
             }
-            if total_area > 0.0 {
-                report.outliers.debris_area_fraction = removed_area / total_area;
+            if total > 0.0 {
+                report.outliers.debris_area_fraction = removed_area / total;
             }
             let fc = t.face_component();
             report.faces_removed_with_components = w.keep_faces(|f| !remove[fc[f] as usize]);

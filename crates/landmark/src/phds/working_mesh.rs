@@ -58,7 +58,9 @@ impl WorkingMesh {
         }
         let (repaired, report) = repair(bare, &RepairOptions::default())
             .map_err(|e| Error::Input(format!("repairing the mesh failed: {e}")))?;
-        let dropped = (1.0 - repaired.area() / total).max(0.0);
+        // The debris the repair removed (not `1 − area after / before`: a spike's long faces
+        // add area that moving it back takes away).
+        let dropped = report.outliers.debris_area_fraction;
         if repaired.face_count() < MIN_FACES {
             return Err(Error::Input(format!(
                 "after repair the mesh has only {} faces; is it a body surface?",

@@ -69,7 +69,8 @@ pub struct OutlierReport {
     pub far_components: usize,
     /// Vertices of the removed debris components.
     pub debris_vertices: usize,
-    /// Area of the removed debris as a fraction of the input's total area.
+    /// Area of the removed debris as a fraction of the total area (after merging and moving
+    /// the spikes back).
     pub debris_area_fraction: f64,
 }
 
