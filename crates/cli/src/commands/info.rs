@@ -532,8 +532,7 @@ pub fn text(r: &Report) -> String {
 
 /// Run `bodymark info`.
 pub fn run(args: Args, _g: &Global) -> anyhow::Result<()> {
-    let (mesh, read) = io::read_with_info(&args.mesh)
-        .with_context(|| format!("cannot read the mesh {}", args.mesh.display()))?;
+    let (mesh, read) = io::read_with_info(&args.mesh).map_err(|e| read_error(&args.mesh, e))?;
     let bytes = std::fs::metadata(&args.mesh).map(|m| m.len()).unwrap_or(0);
     let r = report(
         args.mesh.clone(),
@@ -550,6 +549,20 @@ pub fn run(args: Args, _g: &Global) -> anyhow::Result<()> {
         text(&r)
     };
     print_out(&out)
+}
+
+/// A reading error as one line that names the file once and says the cause once (the reader's
+/// messages already name the file, and an I/O error's cause is part of its message), kept a
+/// mesh error for the exit code.
+fn read_error(path: &std::path::Path, e: bodymark_mesh::Error) -> anyhow::Error {
+    let message = e.to_string();
+    let shown = path.display().to_string();
+    let line = if message.contains(&shown) {
+        format!("cannot read the mesh {message}")
+    } else {
+        format!("cannot read the mesh {shown}: {message}")
+    };
+    anyhow::Error::new(bodymark_mesh::Error::Invalid(line))
 }
 
 /// Print to stdout; a closed pipe (`bodymark info … | head`) is not an error.
