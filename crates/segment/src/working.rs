@@ -442,6 +442,17 @@ mod tests {
     }
 
     #[test]
+    fn a_spike_is_moved_back_and_warned_about() {
+        let mut m = shapes::icosphere(1.0, 4);
+        m.positions[7] *= 4.0;
+        let w = prepare(&m, 1000, true, true, true).unwrap();
+        assert_eq!(w.spikes.0, 1);
+        assert!(w.mesh.positions.iter().all(|p| p.length() < 1.01));
+        let text = w.spike_warning().expect("a warning").to_string();
+        assert!(text.contains("1 spike"), "{text}");
+    }
+
+    #[test]
     fn coarse_meshes_are_subdivided() {
         let m = shapes::icosphere(1.0, 2); // 162 vertices
         let w = prepare(&m, 1000, true, true, true).unwrap();
