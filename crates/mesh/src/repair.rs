@@ -5,8 +5,8 @@
 //! 1. **validate** – non-finite coordinates and out-of-range indices are errors;
 //! 2. **merge** coincident vertices: clusters of vertices linked by pairs closer than
 //!    `merge_tolerance ×` the median edge length become their lowest-index vertex (a robust
-//!    scale: a stray vertex kilometres away blows up the bounding box, not the median edge);
-//! 2b. **spikes** moved back to the median of their neighbours (see [`outliers`]);
+//!    scale: a stray vertex kilometres away blows up the bounding box, not the median edge),
+//!    then **spikes** moved back to the median of their neighbours (see [`outliers`]);
 //! 3. **degenerate faces** dropped: repeated corners (often created by step 2) and zero area
 //!    (twice the area below `1e-12 ×` the squared longest edge, i.e. collinear corners);
 //! 4. **duplicate faces** dropped (same three vertices in any order or orientation);
@@ -145,7 +145,7 @@ pub struct RepairReport {
     /// Step 8: unreferenced vertices removed (isolated input vertices and those left over by
     /// the merge and the component removal).
     pub unreferenced_vertices_removed: usize,
-    /// Isolated vertices, spikes and debris (steps 2b, 7 and 8).
+    /// Isolated vertices, spikes and debris (steps 2, 7 and 8).
     #[serde(default)]
     pub outliers: OutlierReport,
     /// Vertices of the output.
