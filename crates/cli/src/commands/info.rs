@@ -4,7 +4,7 @@ use super::Global;
 use anyhow::Context;
 use bodymark_mesh::io::{self, ReadInfo};
 use bodymark_mesh::orient::{self, AxisGuess};
-use bodymark_mesh::repair::{find_defects, Defects};
+use bodymark_mesh::repair::{find_defects, repair, Defects, OutlierReport, RepairOptions};
 use bodymark_mesh::topology::{Topology, TopologySummary};
 use bodymark_mesh::{DVec3, Mesh, Units};
 use serde::Serialize;
@@ -14,8 +14,10 @@ use std::path::PathBuf;
 ///
 /// Reads MESH and prints its size, attributes, connected components, boundary loops (holes),
 /// non-manifold edges and vertices, orientation problems, degenerate and duplicate faces,
-/// area, volume (when closed), bounding box, and guesses of its units, up axis and front.
-/// Nothing is changed; `bodymark convert --repair` fixes what can be fixed.
+/// outliers (isolated vertices, spikes, debris pieces), area, volume (when closed), bounding
+/// box, and guesses of its units, up axis and front (made on the mesh without its outliers,
+/// from robust extents). Nothing is changed; `bodymark convert --repair` fixes what can be
+/// fixed.
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Examples:\n  \
     bodymark info scan.ply\n  \
@@ -142,6 +144,9 @@ pub struct Report {
     pub topology: TopologySummary,
     /// Defects.
     pub defects: Defects,
+    /// Outliers that `convert --repair` (and every detection) fixes first: isolated vertices,
+    /// spikes, debris components; `null` when the mesh cannot be repaired at all.
+    pub outliers: Option<OutlierReport>,
     /// Surface area (mesh units²).
     pub area: f64,
     /// Enclosed volume (mesh units³) when the mesh is closed and consistently oriented.
@@ -194,9 +199,18 @@ pub fn report(
     let topology = t.summary();
     let volume =
         (topology.closed && topology.inconsistent_edges == 0).then(|| mesh.signed_volume());
+    // The guesses look at the mesh as the pipeline will: without spikes and debris.
+    let bare = Mesh {
+        positions: mesh.positions.clone(),
+        faces: mesh.faces.clone(),
+        ..Default::default()
+    };
+    let repaired = repair(bare, &RepairOptions::default()).ok();
+    let outliers = repaired.as_ref().map(|r| r.1.outliers.clone());
+    let clean = repaired.as_ref().map_or(mesh, |r| &r.0);
     let up = match up {
         Some(a) => given(a, "--up"),
-        None => guessed(orient::guess_up(mesh)),
+        None => guessed(orient::guess_up(clean)),
     };
     let up_axis = DVec3::from_array(up.axis);
     let front = match front {
@@ -208,9 +222,9 @@ pub fn report(
             }
             d
         }
-        None => guessed(orient::guess_front(mesh, up_axis)),
+        None => guessed(orient::guess_front(clean, up_axis)),
     };
-    let ug = orient::guess_units(mesh, up_axis);
+    let ug = orient::guess_units(clean, up_axis);
     let units = match units {
         Some(u) => UnitsReport {
             units: u,
@@ -234,6 +248,7 @@ pub fn report(
         has_colors: mesh.colors.is_some(),
         has_labels: mesh.labels.is_some(),
         defects: find_defects(mesh, &t),
+        outliers,
         topology,
         area: mesh.area(),
         volume,
@@ -416,6 +431,27 @@ pub fn text(r: &Report) -> String {
     );
     row(
         &mut s,
+        "outliers",
+        match &r.outliers {
+            None => "— (the mesh cannot be repaired)".into(),
+            Some(o) => format!(
+                "{} isolated vertices, {} spikes, {} debris components ({} vertices, {:.2}% of \
+                 the area){}",
+                o.isolated_vertices,
+                o.spike_vertices,
+                o.debris_components,
+                o.debris_vertices,
+                100.0 * o.debris_area_fraction,
+                if o.is_empty() {
+                    String::new()
+                } else {
+                    "; convert --repair fixes them".into()
+                }
+            ),
+        },
+    );
+    row(
+        &mut s,
         "closed",
         if t.closed {
             format!("yes (Euler characteristic {})", t.euler_characteristic)
@@ -496,8 +532,7 @@ pub fn text(r: &Report) -> String {
 
 /// Run `bodymark info`.
 pub fn run(args: Args, _g: &Global) -> anyhow::Result<()> {
-    let (mesh, read) = io::read_with_info(&args.mesh)
-        .with_context(|| format!("cannot read the mesh {}", args.mesh.display()))?;
+    let (mesh, read) = io::read_with_info(&args.mesh).map_err(|e| read_error(&args.mesh, e))?;
     let bytes = std::fs::metadata(&args.mesh).map(|m| m.len()).unwrap_or(0);
     let r = report(
         args.mesh.clone(),
@@ -514,6 +549,20 @@ pub fn run(args: Args, _g: &Global) -> anyhow::Result<()> {
         text(&r)
     };
     print_out(&out)
+}
+
+/// A reading error as one line that names the file once and says the cause once (the reader's
+/// messages already name the file, and an I/O error's cause is part of its message), kept a
+/// mesh error for the exit code.
+fn read_error(path: &std::path::Path, e: bodymark_mesh::Error) -> anyhow::Error {
+    let message = e.to_string();
+    let shown = path.display().to_string();
+    let line = if message.contains(&shown) {
+        format!("cannot read the mesh {message}")
+    } else {
+        format!("cannot read the mesh {shown}: {message}")
+    };
+    anyhow::Error::new(bodymark_mesh::Error::Invalid(line))
 }
 
 /// Print to stdout; a closed pipe (`bodymark info … | head`) is not an error.
