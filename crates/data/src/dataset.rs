@@ -6,8 +6,135 @@ use bodymark_mesh::Mesh;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// Mesh file extensions a dataset may hold, in order of preference when one stem has several.
+/// Mesh file extensions a dataset may hold, in order of preference when one stem has several
+/// (each also gzip-compressed, `.ply.gz`, ranked after the plain ones).
 pub const MESH_EXTENSIONS: [&str; 4] = ["ply", "obj", "off", "stl"];
+
+/// The stem and preference rank of a mesh file name (`s.ply` → `("s", 0)`, `s.obj.gz` →
+/// `("s", 5)`), or `None` when the name is not a mesh file of [`MESH_EXTENSIONS`] (plain or
+/// `.gz`) or is hidden.
+pub fn mesh_stem(name: &str) -> Option<(String, usize)> {
+    if name.starts_with('.') {
+        return None;
+    }
+    let lower = name.to_ascii_lowercase();
+    let (base, gz) = match lower.strip_suffix(".gz") {
+        Some(b) => (b, true),
+        None => (lower.as_str(), false),
+    };
+    let (_, ext) = base.rsplit_once('.')?;
+    let rank = MESH_EXTENSIONS.iter().position(|e| *e == ext)?;
+    let stem_len = base.len() - ext.len() - 1;
+    let stem = &name[..stem_len];
+    if stem.is_empty() || stem.starts_with('.') {
+        return None;
+    }
+    Some((
+        stem.to_string(),
+        rank + if gz { MESH_EXTENSIONS.len() } else { 0 },
+    ))
+}
+
+/// One mesh file of a directory, as [`list_meshes`] finds it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MeshEntry {
+    /// The file.
+    pub path: PathBuf,
+    /// Its stem (`s` for `s.ply.gz`).
+    pub stem: String,
+    /// A name for its outputs that no other mesh of the directory shares: the stem, or, when
+    /// several meshes share the stem, the whole file name (`s.ply`, `s.obj`).
+    pub output_stem: String,
+}
+
+/// What [`list_meshes`] found.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct MeshListing {
+    /// Every mesh file, sorted by stem and then by preference (ply, obj, off, stl, then the
+    /// `.gz` ones).
+    pub meshes: Vec<MeshEntry>,
+    /// Stems that several files share, with those files in order of preference.
+    pub collisions: Vec<(String, Vec<PathBuf>)>,
+}
+
+/// Every mesh file of a directory (not recursive): `.ply .obj .off .stl`, plain or `.gz`,
+/// any case. Stems that several files share are listed in `collisions`, and those files get
+/// their whole file name as `output_stem` so that their outputs stay apart.
+///
+/// # Errors
+/// [`Error::Io`] when the directory cannot be read, [`Error::Invalid`] when it holds no mesh.
+pub fn list_meshes(root: &Path) -> Result<MeshListing> {
+    let rd = std::fs::read_dir(root).map_err(|e| Error::io(root, e))?;
+    let mut found: Vec<(String, usize, PathBuf)> = Vec::new();
+    for entry in rd {
+        let entry = entry.map_err(|e| Error::io(root, e))?;
+        let path = entry.path();
+        if !path.is_file() {
+            continue;
+        }
+        let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
+            continue;
+        };
+        if let Some((stem, rank)) = mesh_stem(name) {
+            found.push((stem, rank, path));
+        }
+    }
+    if found.is_empty() {
+        return Err(Error::Invalid {
+            path: root.to_path_buf(),
+            message: format!(
+                "no mesh files ({}, optionally .gz) in this directory",
+                MESH_EXTENSIONS.map(|e| format!(".{e}")).join(" ")
+            ),
+        });
+    }
+    found.sort();
+    let mut count: BTreeMap<&str, usize> = BTreeMap::new();
+    for (stem, _, _) in &found {
+        *count.entry(stem.as_str()).or_default() += 1;
+    }
+    let mut collisions: Vec<(String, Vec<PathBuf>)> = Vec::new();
+    let mut meshes = Vec::with_capacity(found.len());
+    for (stem, _, path) in &found {
+        let shared = count[stem.as_str()] > 1;
+        let output_stem = if shared {
+            match collisions.last_mut() {
+                Some((s, v)) if s == stem => v.push(path.clone()),
+                _ => collisions.push((stem.clone(), vec![path.clone()])),
+            }
+            path.file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| stem.clone())
+        } else {
+            stem.clone()
+        };
+        meshes.push(MeshEntry {
+            path: path.clone(),
+            stem: stem.clone(),
+            output_stem,
+        });
+    }
+    Ok(MeshListing { meshes, collisions })
+}
+
+/// Read `dir/dataset.json` if there is one, turning a malformed file into a warning (naming
+/// the file and the JSON error) and the default metadata, for commands that only need the
+/// meshes.
+pub fn read_meta_lenient(dir: &Path) -> (DatasetMeta, Option<String>) {
+    let p = dir.join("dataset.json");
+    if !p.exists() {
+        return (DatasetMeta::default(), None);
+    }
+    match DatasetMeta::read(&p) {
+        Ok(m) => (m, None),
+        Err(e) => (
+            DatasetMeta::default(),
+            Some(format!(
+                "{e}; ignoring it and treating the directory as bare meshes"
+            )),
+        ),
+    }
+}
 
 /// One sample of a dataset: a mesh and its sidecars.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,58 +233,24 @@ impl Dataset {
     /// [`Error::Io`] when the directory cannot be read, [`Error::Json`] for a malformed
     /// `dataset.json`, [`Error::Invalid`] when it holds no mesh at all.
     pub fn open(root: &Path) -> Result<Dataset> {
-        let rd = std::fs::read_dir(root).map_err(|e| Error::io(root, e))?;
+        let listing = list_meshes(root)?;
         let mut by_stem: BTreeMap<String, PathBuf> = BTreeMap::new();
-        for entry in rd {
-            let entry = entry.map_err(|e| Error::io(root, e))?;
-            let path = entry.path();
-            if !path.is_file() {
-                continue;
-            }
-            let Some(ext) = path
-                .extension()
-                .and_then(|e| e.to_str())
-                .map(str::to_ascii_lowercase)
-            else {
-                continue;
-            };
-            let Some(rank) = MESH_EXTENSIONS.iter().position(|e| *e == ext) else {
-                continue;
-            };
-            let stem = path
-                .file_stem()
-                .and_then(|s| s.to_str())
-                .unwrap_or_default()
-                .to_string();
-            if stem.starts_with('.') {
-                continue;
-            }
-            let replace = match by_stem.get(&stem) {
-                Some(old) => {
-                    let old_ext = old
-                        .extension()
-                        .and_then(|e| e.to_str())
-                        .map(str::to_ascii_lowercase)
-                        .unwrap_or_default();
-                    MESH_EXTENSIONS
-                        .iter()
-                        .position(|e| *e == old_ext)
-                        .is_none_or(|r| rank < r)
-                }
-                None => true,
-            };
-            if replace {
-                by_stem.insert(stem, path);
-            }
+        // `list_meshes` sorts one stem's files by preference: the first is kept.
+        for m in listing.meshes {
+            by_stem.entry(m.stem).or_insert(m.path);
         }
-        if by_stem.is_empty() {
-            return Err(Error::Invalid {
-                path: root.to_path_buf(),
-                message: format!(
-                    "no mesh files ({}) in this directory",
-                    MESH_EXTENSIONS.map(|e| format!(".{e}")).join(" ")
-                ),
-            });
+        for (stem, paths) in &listing.collisions {
+            log::warn!(
+                "{}: {} meshes share the stem '{stem}' ({}); using {} (its sidecars are {stem}.*.json)",
+                root.display(),
+                paths.len(),
+                paths
+                    .iter()
+                    .map(|p| p.file_name().unwrap_or_default().to_string_lossy())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                by_stem[stem].display()
+            );
         }
         let meta_path = root.join("dataset.json");
         let meta = if meta_path.exists() {
@@ -209,13 +302,8 @@ impl Dataset {
         let on_disk: BTreeSet<String> = std::fs::read_dir(&self.root)
             .map(|rd| {
                 rd.flatten()
-                    .map(|e| e.path())
-                    .filter(|p| {
-                        p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
-                            MESH_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str())
-                        })
-                    })
-                    .filter_map(|p| p.file_stem().and_then(|s| s.to_str()).map(str::to_string))
+                    .filter_map(|e| e.file_name().to_str().and_then(mesh_stem))
+                    .map(|(stem, _)| stem)
                     .collect()
             })
             .unwrap_or_default();
@@ -538,5 +626,54 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let e = Dataset::open(dir.path()).unwrap_err().to_string();
         assert!(e.contains("no mesh files"), "{e}");
+    }
+
+    #[test]
+    fn listing_takes_gz_and_keeps_colliding_stems_apart() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        for n in [
+            "only.ply.gz",
+            "s.ply",
+            "s.OBJ",
+            "t.stl.gz",
+            ".hidden.ply",
+            "notes.txt",
+        ] {
+            std::fs::write(d.join(n), b"x").unwrap();
+        }
+        let l = list_meshes(d).unwrap();
+        let got: Vec<(&str, &str)> = l
+            .meshes
+            .iter()
+            .map(|m| (m.stem.as_str(), m.output_stem.as_str()))
+            .collect();
+        assert_eq!(
+            got,
+            [("only", "only"), ("s", "s.ply"), ("s", "s.OBJ"), ("t", "t")]
+        );
+        assert_eq!(l.collisions.len(), 1);
+        assert_eq!(l.collisions[0].0, "s");
+        assert_eq!(mesh_stem("a.b.off.GZ"), Some(("a.b".into(), 6)));
+        assert_eq!(mesh_stem("a.gz"), None);
+        // The dataset keeps the preferred file of a stem and reads .gz meshes.
+        let ds = Dataset::open(d).unwrap();
+        let names: Vec<_> = ds.samples.iter().map(|s| s.stem.as_str()).collect();
+        assert_eq!(names, ["only", "s", "t"]);
+        assert!(ds.samples[1].mesh_path.ends_with("s.ply"));
+    }
+
+    #[test]
+    fn malformed_dataset_json_is_a_warning_for_mesh_only_commands() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("dataset.json"), "{oops").unwrap();
+        let (m, w) = read_meta_lenient(dir.path());
+        assert_eq!(m, DatasetMeta::default());
+        let w = w.unwrap();
+        assert!(
+            w.contains("dataset.json") && w.contains("malformed JSON"),
+            "{w}"
+        );
+        assert_eq!(read_meta_lenient(&dir.path().join("none")).1, None);
     }
 }

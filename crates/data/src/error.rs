@@ -47,6 +47,12 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// An output file exists and replacing it was not asked for.
+    #[error("{path}: file exists; refusing to overwrite it (pass --force to replace it)")]
+    Exists {
+        /// The file.
+        path: PathBuf,
+    },
     /// A mesh could not be read.
     #[error(transparent)]
     Mesh(#[from] bodymark_mesh::Error),

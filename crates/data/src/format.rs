@@ -293,31 +293,236 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T, overwrite: bool) -> Resu
     write_bytes(path, &text, overwrite)
 }
 
-/// Write bytes to `path` atomically (temporary file + rename); refuses to replace an existing
-/// file unless `overwrite`.
+/// Where [`write_bytes`] will put the bytes of a path, decided without writing anything.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Target {
+    /// A regular file (existing or not) written atomically: temporary file beside it, then
+    /// renamed or hard-linked into place. A symlink resolves to its target's path here.
+    File(PathBuf),
+    /// A FIFO, character or block device or socket (`/dev/null`, `/dev/stdout`, a named
+    /// pipe): opened and written through, never replaced.
+    Special(PathBuf),
+}
+
+impl Target {
+    /// The path that receives the bytes.
+    pub fn path(&self) -> &Path {
+        match self {
+            Target::File(p) | Target::Special(p) => p,
+        }
+    }
+}
+
+fn exists_error(path: &Path) -> Error {
+    Error::Exists {
+        path: path.to_path_buf(),
+    }
+}
+
+/// Decide where the bytes for `path` go and check that they can go there, before any work:
+/// symlinks are followed (the link stays, its target is written), special files are written
+/// through, an existing regular file needs `overwrite`, the directory must exist and be
+/// writable. Errors name `path` as the user gave it.
 ///
 /// # Errors
-/// [`Error::Io`], or [`Error::Invalid`] when the file exists and `overwrite` is false.
-pub fn write_bytes(path: &Path, bytes: &[u8], overwrite: bool) -> Result<()> {
-    if !overwrite && path.exists() {
-        return Err(Error::Invalid {
-            path: path.to_path_buf(),
-            message: "file exists; refusing to overwrite it (pass --force to replace it)"
-                .to_string(),
-        });
+/// [`Error::Exists`] for an existing file without `overwrite`; [`Error::Invalid`] for a
+/// directory, a missing or read-only output directory, or a symlink loop.
+pub fn check_output(path: &Path, overwrite: bool) -> Result<Target> {
+    let target = resolve_target(path)?;
+    let file = match &target {
+        Target::Special(_) => return Ok(target),
+        Target::File(f) => f.clone(),
+    };
+    match std::fs::metadata(&file) {
+        Ok(m) if m.is_dir() => {
+            return Err(Error::Invalid {
+                path: path.to_path_buf(),
+                message: "is a directory; give a file name".into(),
+            })
+        }
+        Ok(_) if !overwrite => return Err(exists_error(path)),
+        _ => {}
     }
-    let mut tmp: PathBuf = path.to_path_buf();
+    let dir = parent_dir(&file);
+    match std::fs::metadata(&dir) {
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => {
+            return Err(Error::Invalid {
+                path: path.to_path_buf(),
+                message: format!("{} is not a directory", dir.display()),
+            })
+        }
+        Err(_) => {
+            return Err(Error::Invalid {
+                path: path.to_path_buf(),
+                message: format!(
+                    "the output directory {} does not exist; create it first (mkdir -p)",
+                    dir.display()
+                ),
+            })
+        }
+    }
+    // Prove the directory is writable with the temporary name the write will use.
+    let tmp = temp_path(&file);
+    match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&tmp)
+    {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+        Err(e) => {
+            return Err(Error::Invalid {
+                path: path.to_path_buf(),
+                message: format!("cannot write in {}: {e}", dir.display()),
+            })
+        }
+    }
+    Ok(target)
+}
+
+/// Follow symlinks (up to 32) to the path that receives the bytes, and classify it.
+fn resolve_target(path: &Path) -> Result<Target> {
+    let mut cur = path.to_path_buf();
+    for _ in 0..32 {
+        match std::fs::symlink_metadata(&cur) {
+            Err(_) => return Ok(Target::File(cur)),
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = std::fs::read_link(&cur).map_err(|e| Error::io(path, e))?;
+                cur = if link.is_absolute() {
+                    link
+                } else {
+                    parent_dir(&cur).join(link)
+                };
+            }
+            Ok(m) if m.is_file() || m.is_dir() => return Ok(Target::File(cur)),
+            Ok(_) => return Ok(Target::Special(cur)),
+        }
+    }
+    Err(Error::Invalid {
+        path: path.to_path_buf(),
+        message: "too many levels of symbolic links".into(),
+    })
+}
+
+fn parent_dir(p: &Path) -> PathBuf {
+    match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// The temporary name `.NAME.tmpPID` beside `path` that [`write_bytes`] writes first.
+pub fn temp_path(path: &Path) -> PathBuf {
     let name = format!(
         ".{}.tmp{}",
-        path.file_name().and_then(|s| s.to_str()).unwrap_or("out"),
+        path.file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into()),
         std::process::id()
     );
-    tmp.set_file_name(name);
-    std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
+    path.with_file_name(name)
+}
+
+/// Whether process `pid` is alive: `Some` on Linux (from `/proc`), `None` where unknown.
+pub fn pid_alive(pid: u32) -> Option<bool> {
+    if !Path::new("/proc/self").exists() {
+        return None;
+    }
+    Some(Path::new(&format!("/proc/{pid}")).exists())
+}
+
+/// Remove the temporary files `.NAME.tmpPID` that dead processes (killed mid-write) left in
+/// `dir`; returns how many were removed. Does nothing where liveness is unknown (no `/proc`).
+pub fn remove_stale_temps(dir: &Path) -> usize {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for e in rd.flatten() {
+        let name = e.file_name();
+        let Some(name) = name.to_str() else { continue };
+        if !name.starts_with('.') {
+            continue;
+        }
+        let Some((_, pid)) = name.rsplit_once(".tmp") else {
+            continue;
+        };
+        let Ok(pid) = pid.parse::<u32>() else {
+            continue;
+        };
+        if pid == std::process::id() || pid_alive(pid) != Some(false) {
+            continue;
+        }
+        if e.file_type().is_ok_and(|t| t.is_file()) && std::fs::remove_file(e.path()).is_ok() {
+            log::info!("removed the stale temporary file {}", e.path().display());
+            removed += 1;
+        }
+    }
+    removed
+}
+
+/// Write bytes to `path` safely:
+/// * a regular file is written atomically (temporary `.NAME.tmpPID` beside it, then moved
+///   into place), and without `overwrite` it is created exclusively: a file that appeared
+///   meanwhile is never replaced (hard link into place, which fails if the name exists);
+/// * a symlink is followed: the link stays and its target is written as above;
+/// * a FIFO or device (`/dev/null`, `/dev/stdout`, a named pipe) is opened and written
+///   through, never replaced by a regular file;
+/// * the temporary file is removed on every error path, and stale temporary files of dead
+///   processes in the directory are removed first.
+///
+/// Errors name `path`, never the temporary file.
+///
+/// # Errors
+/// [`Error::Exists`] when the file exists and `overwrite` is false; [`Error::Invalid`] when
+/// the directory is missing or not writable; [`Error::Io`] when writing fails.
+pub fn write_bytes(path: &Path, bytes: &[u8], overwrite: bool) -> Result<()> {
+    use std::io::Write as _;
+    let target = check_output(path, overwrite)?;
+    let file = match target {
+        Target::Special(p) => {
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&p)
+                .map_err(|e| Error::io(path, e))?;
+            return f.write_all(bytes).map_err(|e| Error::io(path, e));
+        }
+        Target::File(f) => f,
+    };
+    remove_stale_temps(&parent_dir(&file));
+    let tmp = temp_path(&file);
+    // Our own leftover (an earlier write of this process that failed) may be replaced.
+    let _ = std::fs::remove_file(&tmp);
+    let write = || -> std::io::Result<()> {
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)?;
+        f.write_all(bytes)?;
+        f.flush()
+    };
+    if let Err(e) = write() {
         let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
+        return Err(Error::io(path, e));
+    }
+    let placed = if overwrite {
+        std::fs::rename(&tmp, &file)
+    } else {
+        match std::fs::hard_link(&tmp, &file) {
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                let _ = std::fs::remove_file(&tmp);
+                return Err(exists_error(path));
+            }
+            // A file system without hard links: check again and rename (a small race).
+            Err(_) if !file.exists() => std::fs::rename(&tmp, &file),
+            r => r,
+        }
+    };
+    let _ = std::fs::remove_file(&tmp);
+    placed.map_err(|e| Error::io(path, e))
 }
 
 /// The sidecar path `DIR/STEM.landmarks.json` for a mesh path `DIR/STEM.ext`.
@@ -331,9 +536,17 @@ pub fn parts_path(mesh_path: &Path) -> PathBuf {
 }
 
 fn sidecar(mesh_path: &Path, suffix: &str) -> PathBuf {
+    // `s.ply.gz` → `s`, like the dataset listing.
     let stem = mesh_path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
+        .file_name()
+        .and_then(|n| n.to_str())
+        .and_then(crate::dataset::mesh_stem)
+        .map(|(s, _)| s)
+        .or_else(|| {
+            mesh_path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+        })
         .unwrap_or_default();
     mesh_path.with_file_name(format!("{stem}.{suffix}"))
 }
@@ -419,8 +632,67 @@ mod tests {
             PathBuf::from("d/0001.landmarks.json")
         );
         assert_eq!(
+            landmarks_path(Path::new("d/s.PLY.gz")),
+            PathBuf::from("d/s.landmarks.json")
+        );
+        assert_eq!(
             parts_path(Path::new("0001.obj")),
             PathBuf::from("0001.parts.json")
         );
+    }
+
+    #[test]
+    fn write_bytes_goes_through_symlinks_and_special_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        // A symlink stays a symlink; its target gets the bytes.
+        std::fs::write(d.join("target.json"), b"old").unwrap();
+        std::os::unix::fs::symlink("target.json", d.join("link.json")).unwrap();
+        write_bytes(&d.join("link.json"), b"new", true).unwrap();
+        assert!(std::fs::symlink_metadata(d.join("link.json"))
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert_eq!(std::fs::read(d.join("target.json")).unwrap(), b"new");
+        // Without overwrite an existing target is refused, naming the user's path.
+        let e = write_bytes(&d.join("link.json"), b"x", false).unwrap_err();
+        assert!(matches!(e, Error::Exists { .. }), "{e}");
+        assert!(e.to_string().contains("link.json"), "{e}");
+        // A dangling symlink: the target is created, the link stays.
+        std::os::unix::fs::symlink("later.json", d.join("dangling.json")).unwrap();
+        write_bytes(&d.join("dangling.json"), b"made", false).unwrap();
+        assert_eq!(std::fs::read(d.join("later.json")).unwrap(), b"made");
+        // A character device is written through and stays what it is.
+        write_bytes(Path::new("/dev/null"), b"gone", false).unwrap();
+        assert!(!std::fs::metadata("/dev/null").unwrap().is_file());
+        // No temporary file is left behind.
+        let left: Vec<_> = std::fs::read_dir(d)
+            .unwrap()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+            .collect();
+        assert!(left.is_empty(), "{left:?}");
+    }
+
+    #[test]
+    fn write_bytes_checks_the_directory_and_cleans_stale_temps() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        let p = d.join("missing").join("a.json");
+        let e = write_bytes(&p, b"x", false).unwrap_err().to_string();
+        assert!(e.contains("a.json") && e.contains("does not exist"), "{e}");
+        assert!(!e.contains(".tmp"), "names the temporary file: {e}");
+        assert!(check_output(&p, true).is_err());
+        assert!(check_output(d, true).is_err(), "a directory is no output");
+        // A stale temporary file of a dead process (no pid is ever above 2^22 on Linux)
+        // is removed; one of a live process (ours) is kept.
+        let stale = d.join(".b.json.tmp4999999");
+        let live = d.join(format!(".c.json.tmp{}", std::process::id()));
+        std::fs::write(&stale, b"half").unwrap();
+        std::fs::write(&live, b"half").unwrap();
+        write_bytes(&d.join("b.json"), b"{}", false).unwrap();
+        assert!(!stale.exists(), "stale temporary file left");
+        assert!(live.exists());
+        assert_eq!(std::fs::read(d.join("b.json")).unwrap(), b"{}");
     }
 }
