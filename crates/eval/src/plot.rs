@@ -128,15 +128,38 @@ fn write_pck_plot_with(
         .unwrap_or_default();
     let size = (900u32, 620u32);
     match ext.as_str() {
+        // Drawn in memory, then written with the safe writer (atomic, never replacing a
+        // FIFO or symlink with a regular file).
         "png" => {
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            draw(&root, curves, title, text).map_err(fail)?;
-            root.present().map_err(|e| fail(e.to_string()))
+            let mut rgb = vec![0u8; 3 * size.0 as usize * size.1 as usize];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+                draw(&root, curves, title, text).map_err(fail)?;
+                root.present().map_err(|e| fail(e.to_string()))?;
+            }
+            let mut bytes = Vec::new();
+            {
+                let mut enc = png::Encoder::new(&mut bytes, size.0, size.1);
+                enc.set_color(png::ColorType::Rgb);
+                enc.set_depth(png::BitDepth::Eight);
+                let mut w = enc.write_header().map_err(|e| fail(e.to_string()))?;
+                w.write_image_data(&rgb).map_err(|e| fail(e.to_string()))?;
+                w.finish().map_err(|e| fail(e.to_string()))?;
+            }
+            Ok(bodymark_data::format::write_bytes(path, &bytes, true)?)
         }
         "svg" => {
-            let root = SVGBackend::new(path, size).into_drawing_area();
-            draw(&root, curves, title, text).map_err(fail)?;
-            root.present().map_err(|e| fail(e.to_string()))
+            let mut svg = String::new();
+            {
+                let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+                draw(&root, curves, title, text).map_err(fail)?;
+                root.present().map_err(|e| fail(e.to_string()))?;
+            }
+            Ok(bodymark_data::format::write_bytes(
+                path,
+                svg.as_bytes(),
+                true,
+            )?)
         }
         other => Err(fail(format!(
             "unsupported plot format '.{other}': use .png or .svg"
@@ -191,9 +214,23 @@ fn draw<DB: DrawingBackend>(
             .copied()
             .zip(curve.pck.iter().copied())
             .collect();
+        // Each segment is drawn on its own (a convex quad) with a disc at each joint:
+        // plotters turns a wide polyline into one polygon whose inner joints self-intersect
+        // where segments are shorter than the stroke, which left notches and dips that the
+        // data does not have.
+        let style = colour.stroke_width(3);
         let series = chart
-            .draw_series(LineSeries::new(pts, colour.stroke_width(3)))
+            .draw_series(
+                pts.windows(2)
+                    .map(move |w| PathElement::new(vec![w[0], w[1]], style)),
+            )
             .map_err(e)?;
+        let series = {
+            let _ = series;
+            chart
+                .draw_series(pts.iter().map(move |&p| Circle::new(p, 1, colour.filled())))
+                .map_err(e)?
+        };
         if text {
             series.label(label.to_string()).legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
@@ -247,5 +284,62 @@ mod tests {
         }
         let e = write_pck_plot(&dir.path().join("x.jpg"), &curves, "PCK").unwrap_err();
         assert!(e.to_string().contains("use .png or .svg"), "{e}");
+    }
+
+    /// The top edge (smallest row) of the first curve's colour in each pixel column of a
+    /// picture drawn without text, left to right over the columns that hold the colour.
+    fn curve_top_rows(curve: &PckCurve) -> Vec<(usize, usize)> {
+        let (w, h) = (900usize, 620usize);
+        let mut buf = vec![0u8; w * h * 3];
+        {
+            let root =
+                BitMapBackend::with_buffer(&mut buf, (w as u32, h as u32)).into_drawing_area();
+            draw(&root, &[("a", curve)], "", false).unwrap();
+            root.present().unwrap();
+        }
+        let RGBColor(r, g, b) = COLOURS[0];
+        let mut tops = Vec::new();
+        for x in 0..w {
+            let top = (0..h).find(|&y| {
+                let i = 3 * (y * w + x);
+                buf[i] == r && buf[i + 1] == g && buf[i + 2] == b
+            });
+            if let Some(y) = top {
+                tops.push((x, y));
+            }
+        }
+        tops
+    }
+
+    #[test]
+    fn a_monotone_pck_is_drawn_without_dips() {
+        // A typical PCK: a steep rise, a shoulder, then a slow climb (errors of one model).
+        let eps = pck_thresholds();
+        let errors: Vec<f64> = (0..400)
+            .map(|i| {
+                let t = i as f64 / 400.0;
+                0.002 + 0.03 * t * t + if i % 7 == 0 { 0.05 * t } else { 0.0 }
+            })
+            .collect();
+        let curve = PckCurve::new(&errors, 20, &eps);
+        assert!(
+            curve.pck.windows(2).all(|w| w[0] <= w[1]),
+            "the data is monotone"
+        );
+        let tops = curve_top_rows(&curve);
+        assert!(tops.len() > 600, "curve spans {} columns", tops.len());
+        // Rows grow downwards: a monotone rising curve's top edge never goes down by more
+        // than a pixel of rounding from one column to the next.
+        let mut best = usize::MAX;
+        for &(x, y) in &tops {
+            assert!(
+                y <= best.saturating_add(1),
+                "dip at column {x}: row {y} below the curve's top so far {best}"
+            );
+            best = best.min(y);
+        }
+        // No gaps: every column between the first and the last holds the curve.
+        let (x0, x1) = (tops[0].0, tops[tops.len() - 1].0);
+        assert_eq!(tops.len(), x1 - x0 + 1, "the curve has gaps");
     }
 }
