@@ -14,7 +14,8 @@ use clap::{Parser, Subcommand};
     name = "bodymark",
     version,
     propagate_version = true,
-    arg_required_else_help = true
+    arg_required_else_help = true,
+    after_help = commands::output::EXIT_CODES
 )]
 struct Cli {
     #[command(flatten)]
@@ -84,10 +85,14 @@ fn main() {
         Command::Bench(a) => commands::bench::run(a, g),
         Command::Methods(a) => commands::methods::run(a, g),
     };
+    let result = result.and_then(|()| Ok(commands::output::stdout_flush()?));
     if let Err(e) = result {
-        eprintln!("error: {e}");
-        for cause in e.chain().skip(1) {
-            eprintln!("  caused by: {cause}");
+        // A closed standard output (`| head`) ends the program quietly, as in ripgrep.
+        if commands::output::is_broken_pipe(&e) {
+            std::process::exit(0);
+        }
+        for line in commands::output::error_lines(&e) {
+            eprintln!("{line}");
         }
         std::process::exit(commands::exit_code(&e));
     }

@@ -474,7 +474,7 @@ fn detect_directory_goes_on_past_bad_files() {
     );
     let e = err(&o);
     assert!(
-        e.contains("1 meshes failed") && e.contains("broken.obj"),
+        e.contains("1 mesh failed") && e.contains("broken.obj"),
         "{e}"
     );
     assert!(tmp.path().join("pred/s0.landmarks.json").is_file());

@@ -99,7 +99,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         file.write(p, args.force)?;
     }
     if !g.quiet {
-        println!(
+        outln!(
             "wrote {} (up {:.3?} → +Z, front {:.3?} → −Y, left {:.3?} → +X; frame confidence {:.2})",
             args.output.display(),
             r.frame.up.to_array(),

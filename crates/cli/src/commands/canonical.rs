@@ -80,10 +80,10 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
             args.input.display()
         )
     })?;
-    io::write(&args.output, &out)
-        .with_context(|| format!("cannot write {}", args.output.display()))?;
+    let format = Format::from_path(&args.output).expect("checked above");
+    bodymark_data::format::write_bytes(&args.output, &io::encode(&out, format)?, args.force)?;
     if !g.quiet {
-        println!(
+        outln!(
             "wrote {}: canonical form, {} vertices, {} faces ({:.2} s)",
             args.output.display(),
             out.vertex_count(),

@@ -153,7 +153,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     match &args.out {
         Some(dir) => write_report(&merged, dir, args.force, g),
         None => {
-            print_summary(&merged);
+            print_summary(&merged)?;
             Ok(())
         }
     }

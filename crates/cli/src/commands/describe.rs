@@ -11,7 +11,6 @@ use bodymark_spectral::hks::{hks, hks_times, HksOptions, TimeSamples};
 use bodymark_spectral::sihks::{sihks, SihksOptions};
 use bodymark_spectral::wks::{wks, WksOptions};
 use bodymark_spectral::{adf, curvature, sdf, LaplaceBeltrami};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The descriptors `bodymark describe` computes.
@@ -140,39 +139,14 @@ pub(crate) fn check_output(output: &Path, inputs: &[&Path], force: bool) -> anyh
             );
         }
     }
-    if output.is_dir() {
-        bail!("{} is a directory; give a file name", output.display());
-    }
-    if output.exists() && !force {
-        bail!("{} exists; add --force to replace it", output.display());
-    }
+    bodymark_data::format::check_output(output, force)?;
     Ok(())
 }
 
-/// Write `bytes` to a temporary file beside `path`, then rename it into place.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .with_context(|| format!("{}: not a file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("cannot write {}", path.display()));
-    }
+/// Write `bytes` to `path` safely (see [`bodymark_data::format::write_bytes`]: atomic for a
+/// file, through a FIFO or device, never replacing a file that appeared without `force`).
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> anyhow::Result<()> {
+    bodymark_data::format::write_bytes(path, bytes, force)?;
     Ok(())
 }
 
@@ -379,9 +353,9 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         );
     }
     let text = csv_table(&columns, n, true, |r, c| values[(r, c)]);
-    write_atomic(&args.output, text.as_bytes())?;
+    write_atomic(&args.output, text.as_bytes(), args.force)?;
     if !g.quiet {
-        println!(
+        outln!(
             "wrote {}: {name}, {} vertices × {} columns ({:.2} s)",
             args.output.display(),
             n,

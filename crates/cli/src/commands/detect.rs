@@ -1,15 +1,13 @@
 //! `bodymark detect`: find landmarks on a mesh, or on every mesh of a directory.
 
-use super::Global;
+use super::{output, Global};
 use anyhow::{bail, Context};
 use bodymark_data::catalog;
-use bodymark_data::dataset::Dataset;
 use bodymark_data::format::{self, LandmarkFile};
 use bodymark_landmark::{Landmarker, ModelFile};
 use bodymark_mesh::Units;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::time::Instant;
 
 /// Output formats.
@@ -49,8 +47,18 @@ impl Format {
 ///
 /// Places landmarks on MESH (any units, orientation, pose and resolution) and writes them
 /// beside it as MESH_STEM.landmarks.json, never replacing a file without --force and never
-/// touching the mesh. Given a directory, writes one STEM.landmarks.json per mesh into --out,
-/// goes on past meshes that fail and lists them at the end.
+/// touching the mesh. -o may name a FIFO, a device (/dev/stdout) or a symlink: the bytes go
+/// through it and it is never replaced.
+///
+/// Given a directory, reads every mesh in it (.ply .obj .off .stl, also .gz), writes one
+/// STEM.landmarks.json per mesh into --out, goes on past meshes that fail and lists them at
+/// the end (on stderr, with the summary). When several meshes share a stem (s.ply and
+/// s.obj), their outputs are named after the whole file name (s.ply.landmarks.json,
+/// s.obj.landmarks.json). Outputs that exist are not replaced: --skip-existing keeps the
+/// valid ones as done (invalid ones are computed again), --force replaces them. Several runs
+/// into one --out share the work: each output is claimed with a .NAME.claim file holding
+/// the run's PID (claims of dead processes are taken over), and a run waits at the end for
+/// the outputs another run is doing.
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Examples:\n  \
     bodymark detect scan.ply\n  \
@@ -88,12 +96,19 @@ pub struct Args {
     /// Replace output files that exist.
     #[arg(long)]
     pub force: bool,
+    /// Directory mode: keep outputs that exist and are valid (counted as done) and compute
+    /// only the missing or invalid ones; exits 0 when all are done.
+    #[arg(long)]
+    pub skip_existing: bool,
 }
 
 /// The landmarker to run and a description of where it came from.
 pub(crate) struct Chosen {
     pub landmarker: Box<dyn Landmarker>,
     pub source: String,
+    /// The model file's absolute path (`--model`), recorded in the outputs so that `eval`
+    /// can tell when it scores the model's training data.
+    pub model_file: Option<PathBuf>,
 }
 
 /// Pick the landmarker: `--model`, else `--method`'s built-in model, else the default
@@ -110,6 +125,7 @@ pub(crate) fn choose(
         return Ok(Chosen {
             source: path.display().to_string(),
             landmarker,
+            model_file: path.canonicalize().ok(),
         });
     }
     if let Some(name) = method {
@@ -122,6 +138,7 @@ pub(crate) fn choose(
         return Ok(Chosen {
             landmarker: builtin()?,
             source: format!("{name} (built-in)"),
+            model_file: None,
         });
     }
     let preferred = bodymark_landmark::METHODS
@@ -145,6 +162,7 @@ pub(crate) fn choose(
     Ok(Chosen {
         landmarker: b()?,
         source: format!("{} (built-in)", m.name),
+        model_file: None,
     })
 }
 
@@ -184,6 +202,12 @@ fn detect_one(
     let mut file = pred.to_landmark_file(&name, units, chosen.landmarker.method());
     file.extra
         .insert("model".into(), serde_json::json!(chosen.source));
+    if let Some(p) = &chosen.model_file {
+        file.extra.insert(
+            "model_file".into(),
+            serde_json::json!(p.display().to_string()),
+        );
+    }
     file.extra.insert(
         "bodymark_version".into(),
         serde_json::json!(env!("CARGO_PKG_VERSION")),
@@ -248,58 +272,77 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
-fn write_output(path: &Path, bytes: &[u8], force: bool, input: &Path) -> anyhow::Result<()> {
+/// Check an output before the work: not the input mesh, writable, not existing without
+/// `--force` (see [`format::check_output`]).
+fn check_output(path: &Path, force: bool, input: &Path) -> anyhow::Result<()> {
     if same_file(path, input) {
         bail!(
             "{}: that is the input mesh; choose another output with -o",
             path.display()
         );
     }
-    if path.exists() && !force {
-        bail!(
-            "{}: exists; pass --force to replace it, or -o to write elsewhere",
-            path.display()
-        );
-    }
-    format::write_bytes(path, bytes, true)?;
+    format::check_output(path, force)?;
     Ok(())
 }
 
-fn print_summary(file: &LandmarkFile, source: &str, seconds: f64, out: &Path) {
-    println!(
-        "{}: {} landmarks by {source} in {seconds:.3} s -> {}",
+/// Confidence below which the table notes "low confidence".
+const LOW_CONFIDENCE: f64 = 0.3;
+/// Confidence below which the table notes "check".
+const CHECK_CONFIDENCE: f64 = 0.6;
+
+fn print_summary(
+    file: &LandmarkFile,
+    source: &str,
+    seconds: f64,
+    out: &Path,
+) -> anyhow::Result<()> {
+    outln!(
+        "{}: {} by {source} in {seconds:.3} s -> {}",
         file.mesh,
-        file.landmarks.len(),
+        output::plural(file.landmarks.len(), "landmark", "landmarks"),
         out.display()
     );
     if !file.landmarks.is_empty() {
-        println!(
+        outln!(
             "  {:<16} {:>10}  {:>8}  note",
-            "landmark", "confidence", "vertex"
+            "landmark",
+            "confidence",
+            "vertex"
         );
+        let mut noted = false;
         for l in &file.landmarks {
             let c = l.confidence.unwrap_or(0.0);
-            let note = if c < 0.3 {
+            let note = if c < LOW_CONFIDENCE {
                 "low confidence"
-            } else if c < 0.6 {
+            } else if c < CHECK_CONFIDENCE {
                 "check"
             } else {
                 ""
             };
-            println!(
+            noted |= !note.is_empty();
+            outln!(
                 "  {:<16} {:>10.2}  {:>8}  {note}",
                 l.name,
                 c,
                 l.vertex.map(|v| v.to_string()).unwrap_or_default()
             );
         }
-    }
-    if let Some(w) = file.extra.get("warnings").and_then(|w| w.as_array()) {
-        println!("warnings:");
-        for x in w {
-            println!("  - {}", x.as_str().unwrap_or_default());
+        if noted {
+            outln!(
+                "  notes: check = confidence below {CHECK_CONFIDENCE}, probably right: look at it (--render)"
+            );
+            outln!(
+                "         low confidence = below {LOW_CONFIDENCE}, probably wrong or not on the mesh"
+            );
         }
     }
+    if let Some(w) = file.extra.get("warnings").and_then(|w| w.as_array()) {
+        outln!("warnings:");
+        for x in w {
+            outln!("  - {}", x.as_str().unwrap_or_default());
+        }
+    }
+    Ok(())
 }
 
 /// Run `bodymark detect`.
@@ -318,6 +361,9 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     if args.out_dir.is_some() {
         bail!("--out is for a directory of meshes; for one mesh use -o FILE");
     }
+    if args.skip_existing {
+        bail!("--skip-existing is for a directory of meshes");
+    }
     let format = args
         .format
         .or_else(|| args.output.as_deref().and_then(Format::from_path))
@@ -325,35 +371,29 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     let out = match &args.output {
         Some(o) => o.clone(),
         None => {
-            let stem = args
+            let name = args
                 .input
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default();
             // `scan.ply.gz` → `scan`
-            let stem = stem
-                .strip_suffix(".gz")
-                .unwrap_or(&stem)
-                .rsplit_once('.')
-                .map(|(s, _)| s.to_string())
-                .unwrap_or(stem.clone());
+            let stem = bodymark_data::dataset::mesh_stem(&name)
+                .map(|(s, _)| s)
+                .unwrap_or_else(|| {
+                    name.rsplit_once('.')
+                        .map(|(s, _)| s.to_string())
+                        .unwrap_or(name.clone())
+                });
             args.input
                 .with_file_name(format!("{stem}.{}", format.suffix()))
         }
     };
-    let chosen = choose(args.model.as_deref(), args.method.as_deref(), g)?;
-    // Fail before the (possibly long) detection when the output cannot be written.
-    if out.exists() && !args.force {
-        bail!(
-            "{}: exists; pass --force to replace it, or -o to write elsewhere",
-            out.display()
-        );
-    }
+    // Fail before the (possibly long) detection when an output cannot be written.
+    check_output(&out, args.force, &args.input)?;
     if let Some(r) = &args.render {
-        if r.exists() && !args.force {
-            bail!("{}: exists; pass --force to replace it", r.display());
-        }
+        check_output(r, args.force, &args.input)?;
     }
+    let chosen = choose(args.model.as_deref(), args.method.as_deref(), g)?;
     if let Some(only) = &only {
         let placed = chosen.landmarker.landmarks();
         let absent: Vec<&str> = only
@@ -370,37 +410,77 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         }
     }
     let (mesh, det) = detect_one(&args.input, &chosen, only.as_deref(), units)?;
-    write_output(&out, &encode(&det.file, format)?, args.force, &args.input)?;
+    format::write_bytes(&out, &encode(&det.file, format)?, args.force)?;
     if let Some(png) = &args.render {
         let t = Instant::now();
         let markers = bodymark_render::markers_from_landmarks(&det.file);
+        // Front, side and back, so that heels, the back of the neck and other points hidden
+        // from the front can be checked.
         let opts = bodymark_render::RenderOptions {
             title: Some(format!("{} — {}", det.file.mesh, chosen.source)),
+            views: vec![
+                bodymark_render::View::Front,
+                bodymark_render::View::Left,
+                bodymark_render::View::Back,
+            ],
+            width: 480,
+            height: 800,
             ..Default::default()
         };
-        let image = bodymark_render::render(
+        let image = bodymark_render::Renderer::new(
             &mesh,
             &bodymark_render::Coloring::Flat(bodymark_render::DEFAULT_SURFACE),
-            &markers,
             &opts,
         )
+        .and_then(|r| r.render(&markers))
         .with_context(|| format!("drawing {}", png.display()))?;
-        if same_file(png, &args.input) {
-            bail!("{}: that is the input mesh", png.display());
-        }
-        image.save_png(png)?;
+        format::write_bytes(png, &image.to_png()?, args.force)?;
         if !g.quiet {
-            println!(
-                "picture: {} ({:.2} s)",
+            outln!(
+                "picture: {} (front, side and back; {:.2} s)",
                 png.display(),
                 t.elapsed().as_secs_f64()
             );
         }
     }
     if !g.quiet {
-        print_summary(&det.file, &chosen.source, det.seconds, &out);
+        print_summary(&det.file, &chosen.source, det.seconds, &out)?;
     }
     Ok(())
+}
+
+/// Whether an existing output is complete and valid for `format` (for `--skip-existing`).
+fn valid_output(path: &Path, format: Format) -> Result<(), String> {
+    match format {
+        Format::Json => LandmarkFile::read(path)
+            .map(|_| ())
+            .map_err(|e| e.to_string()),
+        Format::Csv | Format::Pp => {
+            let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+            let ok = match format {
+                Format::Csv => text.starts_with("name,x,y,z,vertex,confidence\n"),
+                _ => text.trim_end().ends_with("</PickedPoints>"),
+            };
+            if ok && text.ends_with('\n') {
+                Ok(())
+            } else {
+                Err("incomplete or not a bodymark output".into())
+            }
+        }
+    }
+}
+
+/// How one mesh of a directory run ended.
+enum Outcome {
+    Written,
+    /// Existed and valid, kept (`--skip-existing`).
+    Kept,
+    /// Existed, not replaced (no `--force`, no `--skip-existing`).
+    Exists,
+    /// Another run holds its claim (PID).
+    Claimed(u32),
+    /// Another run wrote it while this one waited.
+    DoneByOther,
 }
 
 fn run_directory(
@@ -418,8 +498,35 @@ fn run_directory(
     if args.render.is_some() {
         bail!("--render draws one mesh; run `bodymark render` on single files instead");
     }
+    if args.force && args.skip_existing {
+        bail!("--force replaces existing outputs and --skip-existing keeps them: pass one");
+    }
     let format = args.format.unwrap_or(Format::Json);
-    let ds = Dataset::open(&args.input)?;
+    let listing = bodymark_data::dataset::list_meshes(&args.input)?;
+    let (_, meta_warning) = bodymark_data::dataset::read_meta_lenient(&args.input);
+    if let Some(w) = meta_warning {
+        eprintln!("warning: {w}");
+    }
+    for (stem, paths) in &listing.collisions {
+        let names: Vec<String> = paths
+            .iter()
+            .map(|p| {
+                p.file_name()
+                    .unwrap_or_default()
+                    .to_string_lossy()
+                    .into_owned()
+            })
+            .collect();
+        eprintln!(
+            "warning: {} share the stem '{stem}'; their outputs are named after the whole file name: {}",
+            names.join(" and "),
+            names
+                .iter()
+                .map(|n| format!("{n}.{}", format.suffix()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     if same_file(out_dir, &args.input) && format == Format::Json && !args.force {
         bail!(
             "{}: writing predictions into the input directory would replace its ground truth; choose another --out",
@@ -427,10 +534,19 @@ fn run_directory(
         );
     }
     std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let removed = format::remove_stale_temps(out_dir);
+    if removed > 0 && !g.quiet {
+        eprintln!(
+            "removed {} left by killed runs in {}",
+            output::plural(removed, "stale temporary file", "stale temporary files"),
+            out_dir.display()
+        );
+    }
     let chosen = choose(args.model.as_deref(), args.method.as_deref(), g)?;
+    let total = listing.meshes.len();
     let start = Instant::now();
     let bar = if g.progress() {
-        let b = indicatif::ProgressBar::new(ds.len() as u64);
+        let b = indicatif::ProgressBar::new(total as u64);
         b.set_style(
             indicatif::ProgressStyle::with_template(
                 "{spinner} detect [{bar:30}] {pos}/{len} meshes, {elapsed} (eta {eta}) {msg}",
@@ -442,56 +558,148 @@ fn run_directory(
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let failures: Mutex<Vec<(PathBuf, String)>> = Mutex::new(Vec::new());
-    let written = std::sync::atomic::AtomicUsize::new(0);
-    ds.samples.par_iter().for_each(|s| {
-        let out = out_dir.join(format!("{}.{}", s.stem, format.suffix()));
-        let r = (|| -> anyhow::Result<()> {
-            if out.exists() && !args.force {
-                bail!("{}: exists; pass --force to replace it", out.display());
+    let out_of = |m: &bodymark_data::dataset::MeshEntry| {
+        out_dir.join(format!("{}.{}", m.output_stem, format.suffix()))
+    };
+    // Outputs there before this run (those that appear later are another run's work).
+    let existed: Vec<bool> = listing.meshes.iter().map(|m| out_of(m).exists()).collect();
+    // One mesh: keep, skip or claim, then detect and write.
+    let process = |i: usize, m: &bodymark_data::dataset::MeshEntry| -> anyhow::Result<Outcome> {
+        let out = out_of(m);
+        let mut replace = args.force;
+        if out.exists() && !existed[i] && valid_output(&out, format).is_ok() {
+            return Ok(Outcome::DoneByOther);
+        }
+        if out.exists() && !args.force {
+            if !args.skip_existing {
+                return Ok(Outcome::Exists);
             }
-            let (_, det) = detect_one(&s.mesh_path, &chosen, only, units)?;
-            write_output(&out, &encode(&det.file, format)?, args.force, &s.mesh_path)?;
-            Ok(())
-        })();
-        match r {
-            Ok(()) => {
-                written.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            }
-            Err(e) => {
-                let msg = format!("{e:#}");
-                bar.println(format!("failed: {}: {msg}", s.mesh_path.display()));
-                failures
-                    .lock()
-                    .expect("no panics while holding the lock")
-                    .push((s.mesh_path.clone(), msg));
+            match valid_output(&out, format) {
+                Ok(()) => return Ok(Outcome::Kept),
+                Err(why) => {
+                    bar.suspend(|| {
+                        eprintln!(
+                            "{}: existing output is invalid ({why}); computing it again",
+                            out.display()
+                        )
+                    });
+                    replace = true;
+                }
             }
         }
-        bar.inc(1);
-    });
+        let _claim = match output::Claim::take(&out)? {
+            output::ClaimState::Mine(c) => c,
+            output::ClaimState::Taken(pid) => return Ok(Outcome::Claimed(pid)),
+        };
+        // Another run may have finished this output between the check and the claim.
+        if !replace && out.exists() {
+            return Ok(if valid_output(&out, format).is_ok() {
+                Outcome::DoneByOther
+            } else {
+                Outcome::Exists
+            });
+        }
+        check_output(&out, replace, &m.path)?;
+        let (_, det) = detect_one(&m.path, &chosen, only, units)?;
+        format::write_bytes(&out, &encode(&det.file, format)?, replace)?;
+        Ok(Outcome::Written)
+    };
+    let results: Vec<(usize, anyhow::Result<Outcome>)> = listing
+        .meshes
+        .par_iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let r = process(i, m);
+            bar.inc(1);
+            (i, r)
+        })
+        .collect();
     bar.finish_and_clear();
-    let mut failures = failures.into_inner().expect("no poisoned lock");
-    failures.sort();
-    let n = written.load(std::sync::atomic::Ordering::Relaxed);
+    // Outputs another run was doing: wait for it to finish or die, then take over what it
+    // left undone.
+    let mut results = results;
+    for (i, r) in results.iter_mut() {
+        let Ok(Outcome::Claimed(pid)) = r else {
+            continue;
+        };
+        let m = &listing.meshes[*i];
+        let claim = output::Claim::path_for(&out_of(m));
+        if !g.quiet {
+            eprintln!(
+                "waiting for run {pid}, which is doing {}",
+                out_of(m).display()
+            );
+        }
+        while output::claim_owner(&claim).is_some() {
+            std::thread::sleep(std::time::Duration::from_millis(200));
+        }
+        *r = if valid_output(&out_of(m), format).is_ok() {
+            Ok(Outcome::DoneByOther)
+        } else {
+            process(*i, m)
+        };
+    }
+    let (mut written, mut kept, mut exists, mut other) = (0, 0, 0, 0);
+    let mut failures: Vec<(PathBuf, String)> = Vec::new();
+    for (i, r) in results {
+        match r {
+            Ok(Outcome::Written) => written += 1,
+            Ok(Outcome::Kept) => kept += 1,
+            Ok(Outcome::Exists) => exists += 1,
+            Ok(Outcome::DoneByOther) | Ok(Outcome::Claimed(_)) => other += 1,
+            Err(e) => failures.push((listing.meshes[i].path.clone(), format!("{e:#}"))),
+        }
+    }
+    // The summary goes to stderr: it must reach the user when stdout is a pipe.
     if !g.quiet {
-        println!(
-            "{n} of {} meshes done by {} in {:.1} s -> {}",
-            ds.len(),
+        let mut parts = vec![format!("{written} written")];
+        if kept > 0 {
+            parts.push(format!("{kept} kept (valid, --skip-existing)"));
+        }
+        if other > 0 {
+            parts.push(format!("{other} done by another run"));
+        }
+        if exists > 0 {
+            parts.push(format!("{exists} not replaced (exist)"));
+        }
+        if !failures.is_empty() {
+            parts.push(format!("{} failed", failures.len()));
+        }
+        eprintln!(
+            "{} by {} in {:.1} s -> {}: {}",
+            output::plural(total, "mesh", "meshes"),
             chosen.source,
             start.elapsed().as_secs_f64(),
-            out_dir.display()
+            out_dir.display(),
+            parts.join(", ")
         );
     }
     if !failures.is_empty() {
-        eprintln!("{} meshes failed:", failures.len());
+        eprintln!(
+            "{} failed:",
+            output::plural(failures.len(), "mesh", "meshes")
+        );
         for (p, e) in &failures {
+            let e = e.strip_prefix(&format!("{}: ", p.display())).unwrap_or(e);
             eprintln!("  {}: {e}", p.display());
         }
-        bail!(
-            "{} of {} meshes failed (listed above)",
+        return Err(output::Failed(format!(
+            "{} of {} failed (listed above)",
             failures.len(),
-            ds.len()
-        );
+            output::plural(total, "mesh", "meshes")
+        ))
+        .into());
+    }
+    if exists > 0 {
+        return Err(bodymark_data::Error::Invalid {
+            path: out_dir.clone(),
+            message: format!(
+                "{} of {} already exist there and were not replaced: pass --skip-existing to keep them and compute only the missing ones, or --force to replace them",
+                exists,
+                output::plural(total, "output", "outputs")
+            ),
+        }
+        .into());
     }
     Ok(())
 }

@@ -81,18 +81,19 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         text.push_str(&fmt_num(*v));
         text.push('\n');
     }
-    write_atomic(&args.output, text.as_bytes())?;
+    write_atomic(&args.output, text.as_bytes(), args.force)?;
     if let Some(path) = &args.vectors {
         let cols: Vec<String> = (0..k).map(|i| format!("phi_{i}")).collect();
         let v = &pairs.vectors;
         write_atomic(
             path,
             csv_table(&cols, n, false, |r, c| v[(r, c)]).as_bytes(),
+            args.force,
         )?;
     }
     if !g.quiet {
         let worst = pairs.residuals[..k].iter().cloned().fold(0.0, f64::max);
-        println!(
+        outln!(
             "wrote {}: {k} eigenvalues from {} to {} (largest relative residual {worst:.1e}, {seconds:.2} s){}",
             args.output.display(),
             fmt_num(pairs.values[0]),

@@ -96,11 +96,13 @@ pub(crate) fn progress_bar(n: u64, what: &str, g: &Global) -> indicatif::Progres
 }
 
 /// Print the pooled summary of every model of a report.
-pub(crate) fn print_summary(r: &Report) {
+pub(crate) fn print_summary(r: &Report) -> anyhow::Result<()> {
     let mm = r.models.iter().any(|m| m.has_mm());
-    println!(
-        "{} — {} samples, landmarks: {}",
-        r.dataset.name, r.dataset.samples, r.landmark_set
+    outln!(
+        "{} — {}, landmarks: {}",
+        r.dataset.name,
+        super::output::plural(r.dataset.samples as usize, "sample", "samples"),
+        r.landmark_set
     );
     // Models of a comparison across datasets are tagged with their dataset.
     let labels: Vec<String> = r
@@ -117,18 +119,23 @@ pub(crate) fn print_summary(r: &Report) {
         .max()
         .unwrap_or(0)
         .max(22);
-    print!(
+    out!(
         "  {:<w$} {:>7} {:>6} {:>6} {:>10} {:>10}",
-        "model", "scored", "misses", "swaps", "mean geo", "median"
+        "model",
+        "scored",
+        "misses",
+        "swaps",
+        "mean geo",
+        "median"
     );
     if mm {
-        print!(" {:>10} {:>10}", "geo mm", "eucl mm");
+        out!(" {:>10} {:>10}", "geo mm", "eucl mm");
     }
-    println!(" {:>8} {:>8}", "PCK@.01", "PCK@.05");
+    outln!(" {:>8} {:>8}", "PCK@.01", "PCK@.05");
     for (m, label) in r.models.iter().zip(&labels) {
         let o = &m.overall;
         let g = o.geodesic_norm;
-        print!(
+        out!(
             "  {:<w$} {:>7} {:>6} {:>6} {:>10} {:>10}",
             label,
             o.truths - o.misses,
@@ -138,7 +145,7 @@ pub(crate) fn print_summary(r: &Report) {
             g.map(|g| format!("{:.4}", g.median)).unwrap_or("-".into()),
         );
         if mm {
-            print!(
+            out!(
                 " {:>10} {:>10}",
                 o.geodesic_mm
                     .map(|g| format!("{:.1}", g.mean))
@@ -148,19 +155,20 @@ pub(crate) fn print_summary(r: &Report) {
                     .unwrap_or("-".into())
             );
         }
-        println!(" {:>8.3} {:>8.3}", o.pck_001, o.pck_005);
+        outln!(" {:>8.3} {:>8.3}", o.pck_001, o.pck_005);
         for (stem, why) in m.failed.iter().take(5) {
-            println!("    failed: {stem}: {why}");
+            outln!("    failed: {stem}: {why}");
         }
     }
+    Ok(())
 }
 
 /// Write a report and tell the user where it is.
 pub(crate) fn write_report(r: &Report, dir: &Path, force: bool, g: &Global) -> anyhow::Result<()> {
     r.write(dir, force)?;
     if !g.quiet {
-        print_summary(r);
-        println!("report: {}", dir.join("report.md").display());
+        print_summary(r)?;
+        outln!("report: {}", dir.join("report.md").display());
     }
     Ok(())
 }
@@ -198,6 +206,11 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
             dir: dir.clone(),
         })
         .collect();
+    if !g.quiet {
+        for w in training_overlap(&truth, &args.pred, args.split.as_deref()) {
+            eprintln!("warning: {w}");
+        }
+    }
     let n = samples.as_ref().map_or(truth.len(), Vec::len) as u64;
     let bar = progress_bar(n, "score", g);
     let options = EvalOptions {
@@ -245,4 +258,72 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     );
     report.warnings.splice(0..0, ev.warnings);
     write_report(&report, &args.report, args.force, g)
+}
+
+/// Warnings when the scored samples are (or may be) the model's own training samples: the
+/// `train` split is scored, or a prediction directory's model file (its `model` field, as
+/// `detect` writes it) was trained on a dataset of the same name as the truth, and no
+/// held-out split is selected.
+pub(crate) fn training_overlap(
+    truth: &Dataset,
+    preds: &[PathBuf],
+    split: Option<&str>,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    if split == Some("train") {
+        out.push(format!(
+            "scoring the 'train' split of {}: if the model was trained on it, the scores are optimistic; score a held-out split (--split test)",
+            truth.root.display()
+        ));
+        return out;
+    }
+    if split.is_some() {
+        return out;
+    }
+    let name = truth.name();
+    for dir in preds {
+        let Some(model) = first_model_field(dir) else {
+            continue;
+        };
+        let path = Path::new(&model);
+        if !path.is_file() {
+            continue;
+        }
+        let Ok(file) = bodymark_landmark::ModelFile::read(path) else {
+            continue;
+        };
+        let t = &file.header.training;
+        if t.dataset == name {
+            out.push(format!(
+                "the predictions in {} come from {}, trained on '{}' ({}), the dataset scored here: unless it was trained on another split, these are its own training samples and the scores are optimistic; score held-out samples (--split test)",
+                dir.display(),
+                path.display(),
+                t.dataset,
+                super::output::plural(t.samples, "sample", "samples")
+            ));
+        }
+    }
+    out
+}
+
+/// The `model` field of the first prediction file of a directory.
+fn first_model_field(dir: &Path) -> Option<String> {
+    let mut names: Vec<PathBuf> = std::fs::read_dir(dir)
+        .ok()?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.ends_with(".landmarks.json") && !n.starts_with('.'))
+        })
+        .collect();
+    names.sort();
+    let f: bodymark_data::format::LandmarkFile =
+        bodymark_data::format::read_json(names.first()?).ok()?;
+    f.extra
+        .get("model_file")
+        .or_else(|| f.extra.get("model"))?
+        .as_str()
+        .map(str::to_string)
 }

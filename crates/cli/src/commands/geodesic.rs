@@ -86,14 +86,14 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         Method::Dijkstra => dijkstra(&mesh, &args.from),
     };
     let text = csv_table(&["distance".to_string()], n, true, |r, _| d[r]);
-    write_atomic(&args.output, text.as_bytes())?;
+    write_atomic(&args.output, text.as_bytes(), args.force)?;
     if !g.quiet {
         let far = d
             .iter()
             .cloned()
             .filter(|v| v.is_finite())
             .fold(0.0, f64::max);
-        println!(
+        outln!(
             "wrote {}: distances from {} source(s) to {n} vertices, farthest {far:.6} ({:.2} s)",
             args.output.display(),
             args.from.len(),

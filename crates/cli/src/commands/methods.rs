@@ -13,24 +13,24 @@ pub struct Args {
 
 /// Run `bodymark methods`.
 pub fn run(args: Args, _g: &Global) -> anyhow::Result<()> {
-    println!("methods:");
+    outln!("methods:");
     for m in bodymark_landmark::METHODS {
         let kind = match (m.train.is_some(), m.builtin.is_some()) {
             (true, true) => "trainable, built-in model",
             (true, false) => "trainable",
             (false, _) => "rule-based",
         };
-        println!("  {:<14} {} ({kind})", m.name, m.summary);
+        outln!("  {:<14} {} ({kind})", m.name, m.summary);
     }
-    println!("landmark sets:");
+    outln!("landmark sets:");
     for s in catalog::SET_NAMES {
         let n = catalog::landmark_set(s)?.len();
-        println!("  {s:<8} {n} landmarks");
+        outln!("  {s:<8} {n} landmarks");
     }
     if args.landmarks {
-        println!("landmarks:");
+        outln!("landmarks:");
         for d in &catalog::LANDMARKS {
-            println!("  {:<16} {}", d.name, d.definition);
+            outln!("  {:<16} {}", d.name, d.definition);
         }
     }
     Ok(())

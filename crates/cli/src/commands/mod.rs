@@ -1,5 +1,8 @@
 //! One module per subcommand. Each has an `Args` (clap) and a `run(args, &Global)`.
 
+#[macro_use]
+pub mod output;
+
 pub mod align;
 pub mod bench;
 pub mod canonical;
@@ -65,14 +68,4 @@ impl Global {
     }
 }
 
-/// Exit status for an error: 2 for bad input or usage, 1 for everything else.
-pub fn exit_code(e: &anyhow::Error) -> i32 {
-    for cause in e.chain() {
-        if cause.downcast_ref::<bodymark_mesh::Error>().is_some()
-            || cause.downcast_ref::<bodymark_data::Error>().is_some()
-        {
-            return 2;
-        }
-    }
-    1
-}
+pub use output::exit_code;

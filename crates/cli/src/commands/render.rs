@@ -344,12 +344,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
             args.mesh.with_file_name(format!("{stem}.png"))
         }
     };
-    if out.exists() && !args.force {
-        bail!(
-            "{}: file exists; refusing to overwrite it (pass --force to replace it)",
-            out.display()
-        );
-    }
+    bodymark_data::format::check_output(&out, args.force)?;
     if out
         .extension()
         .and_then(|e| e.to_str())
@@ -395,8 +390,8 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     if args.landmarks.is_none() && args.truth.is_none() && !g.quiet {
         let side = bodymark_data::format::landmarks_path(&args.mesh);
         if side.exists() {
-            log::warn!(
-                "{} exists; pass --landmarks {} to draw it",
+            eprintln!(
+                "hint: {} exists; pass --landmarks {} to draw it",
                 side.display(),
                 side.display()
             );
@@ -466,7 +461,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     bodymark_data::format::write_bytes(&out, &bytes, args.force)?;
     if !g.quiet {
         let views: Vec<String> = opts.views.iter().map(View::caption).collect();
-        println!(
+        outln!(
             "wrote {} ({}×{} px; {}; {} landmark{})",
             out.display(),
             image.width,

@@ -1,7 +1,7 @@
 //! `bodymark segment`: the 14 body parts of a mesh, its body frame and skeleton.
 
 use super::Global;
-use anyhow::{bail, Context};
+use anyhow::Context;
 use bodymark_data::catalog::{PARTS14, PARTS8};
 use bodymark_data::format::PartsFile;
 use bodymark_mesh::Mesh;
@@ -88,12 +88,7 @@ pub(crate) fn load_segmenter(
 
 /// Refuse to overwrite unless forced.
 pub(crate) fn check_new(path: &Path, force: bool) -> anyhow::Result<()> {
-    if path.exists() && !force {
-        bail!(
-            "{}: file exists; refusing to overwrite it (pass --force to replace it)",
-            path.display()
-        );
-    }
+    bodymark_data::format::check_output(path, force)?;
     Ok(())
 }
 
@@ -225,7 +220,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         render_parts(&mesh, &r, &file.mesh, p, args.size, args.force)?;
     }
     if !g.quiet {
-        println!(
+        outln!(
             "wrote {} ({} vertices; confidence: segmentation {:.2}, frame {:.2}; {} warning{})",
             out.display(),
             mesh.vertex_count(),
@@ -234,7 +229,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
             r.warnings.len(),
             if r.warnings.len() == 1 { "" } else { "s" }
         );
-        println!(
+        outln!(
             "frame: up {:.3?}  front {:.3?}  left {:.3?}",
             r.frame.up.to_array(),
             r.frame.front.to_array(),
@@ -245,7 +240,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
                 v.sort_by(|a, b| a.total_cmp(b));
                 v[v.len() / 2]
             };
-            println!(
+            outln!(
                 "timing over {} runs ({} threads), median seconds:",
                 runs.len(),
                 rayon::current_num_threads()
@@ -256,9 +251,9 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
                         .map(|r| r.1.get(k).map(|x| x.1).unwrap_or(0.0))
                         .collect(),
                 );
-                println!("  {stage:<20} {m:.4}");
+                outln!("  {stage:<20} {m:.4}");
             }
-            println!(
+            outln!(
                 "  {:<20} {:.4}",
                 "total",
                 median(runs.iter().map(|r| r.0).collect())

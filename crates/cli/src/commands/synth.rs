@@ -138,10 +138,10 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
             b.finish_and_clear();
         }
         let s = t1.elapsed().as_secs_f64();
-        println!(
-            "synth bench: {} bodies in {s:.2} s ({:.1} bodies/s, {:.1} ms each) on {} threads; \
+        outln!(
+            "synth bench: {} in {s:.2} s ({:.1} bodies/s, {:.1} ms each) on {} threads; \
              mean {:.0} vertices; model load {load_s:.2} s",
-            args.count,
+            super::output::plural(args.count as usize, "body", "bodies"),
             args.count as f64 / s,
             1000.0 * s / args.count.max(1) as f64,
             rayon::current_num_threads(),
@@ -164,12 +164,12 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     }
     if !g.quiet {
         eprintln!(
-            "wrote {} bodies ({:.0} vertices on average) to {} in {:.1} s (+{load_s:.1} s loading); {} pose draws rejected for self-intersection",
-            summary.count,
+            "wrote {} ({:.0} vertices on average) to {} in {:.1} s (+{load_s:.1} s loading); {} rejected for self-intersection",
+            super::output::plural(summary.count as usize, "body", "bodies"),
             summary.vertices as f64 / summary.count.max(1) as f64,
             out.display(),
             summary.seconds,
-            summary.pose_rejections
+            super::output::plural(summary.pose_rejections as usize, "pose draw", "pose draws")
         );
     }
     Ok(())

@@ -82,12 +82,7 @@ pub(crate) fn train_options(
 
 /// `bodymark train --method segment`: the body-part segmenter of `bodymark segment`.
 fn run_segment(args: &Args, g: &Global) -> anyhow::Result<()> {
-    if args.output.exists() && !args.force {
-        bail!(
-            "{}: exists; pass --force to replace it or choose another -o",
-            args.output.display()
-        );
-    }
+    bodymark_data::format::check_output(&args.output, args.force)?;
     if args.landmarks != "all" {
         bail!("--landmarks does not apply to --method segment (it learns the body parts)");
     }
@@ -137,11 +132,11 @@ fn run_segment(args: &Args, g: &Global) -> anyhow::Result<()> {
             .map(|m| m.len())
             .unwrap_or(0);
         let t = &seg.header().training;
-        println!(
-            "trained segment on {} meshes ({} subjects, {} rows) of {} in {seconds:.1} s -> {} ({:.1} KiB)",
-            t.samples,
-            t.subjects,
-            t.rows,
+        outln!(
+            "trained segment on {} ({}, {}) of {} in {seconds:.1} s -> {} ({:.1} KiB)",
+            super::output::plural(t.samples as usize, "mesh", "meshes"),
+            super::output::plural(t.subjects as usize, "subject", "subjects"),
+            super::output::plural(t.rows as usize, "row", "rows"),
             t.dataset,
             args.output.display(),
             size as f64 / 1024.0
@@ -171,12 +166,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
             method.name
         );
     };
-    if args.output.exists() && !args.force {
-        bail!(
-            "{}: exists; pass --force to replace it or choose another -o",
-            args.output.display()
-        );
-    }
+    bodymark_data::format::check_output(&args.output, args.force)?;
     let options = train_options(&args.landmarks, args.seed, &args.settings, g.progress())?;
     let mut ds = Dataset::open(data)?;
     if let Some(split) = &args.split {
@@ -204,13 +194,13 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         let size = std::fs::metadata(&args.output)
             .map(|m| m.len())
             .unwrap_or(0);
-        println!(
-            "trained {} on {} samples ({} subjects) of {} in {seconds:.2} s: {} landmarks -> {} ({:.1} KiB)",
+        outln!(
+            "trained {} on {} ({}) of {} in {seconds:.2} s: {} -> {} ({:.1} KiB)",
             method.name,
-            ds.len(),
-            ds.subjects().len(),
+            super::output::plural(ds.len(), "sample", "samples"),
+            super::output::plural(ds.subjects().len(), "subject", "subjects"),
             ds.name(),
-            file.header.landmarks.len(),
+            super::output::plural(file.header.landmarks.len(), "landmark", "landmarks"),
             args.output.display(),
             size as f64 / 1024.0
         );
