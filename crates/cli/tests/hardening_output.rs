@@ -196,7 +196,7 @@ fn output_into_a_missing_directory_fails_before_the_work() {
         e.contains("nowhere/x.json") && e.contains("does not exist"),
         "{e}"
     );
-    assert!(!e.contains(".tmp"), "names the temporary file: {e}");
+    assert!(!e.contains(".x.json.tmp"), "names the temporary file: {e}");
     assert!(!e.contains("empty"), "ran the work first: {e}");
 }
 

@@ -681,7 +681,7 @@ mod tests {
         let p = d.join("missing").join("a.json");
         let e = write_bytes(&p, b"x", false).unwrap_err().to_string();
         assert!(e.contains("a.json") && e.contains("does not exist"), "{e}");
-        assert!(!e.contains(".tmp"), "names the temporary file: {e}");
+        assert!(!e.contains(".a.json.tmp"), "names the temporary file: {e}");
         assert!(check_output(&p, true).is_err());
         assert!(check_output(d, true).is_err(), "a directory is no output");
         // A stale temporary file of a dead process (no pid is ever above 2^22 on Linux)

@@ -186,7 +186,8 @@ fn draw<DB: DrawingBackend>(
         builder.x_label_area_size(8).y_label_area_size(8);
     }
     let mut chart = builder
-        .build_cartesian_2d(0f64..0.1f64, 0f64..1.0f64)
+        // Up to 1.02: a curve at PCK 1 is drawn whole, not half hidden by the frame.
+        .build_cartesian_2d(0f64..0.1f64, 0f64..1.02f64)
         .map_err(e)?;
     {
         let mut mesh = chart.configure_mesh();
@@ -286,9 +287,9 @@ mod tests {
         assert!(e.to_string().contains("use .png or .svg"), "{e}");
     }
 
-    /// The top edge (smallest row) of the first curve's colour in each pixel column of a
-    /// picture drawn without text, left to right over the columns that hold the colour.
-    fn curve_top_rows(curve: &PckCurve) -> Vec<(usize, usize)> {
+    /// The top and bottom edges (smallest and largest row) of the first curve's colour in
+    /// each pixel column of a picture drawn without text, for the columns that hold it.
+    fn curve_edges(curve: &PckCurve) -> Vec<(usize, usize, usize)> {
         let (w, h) = (900usize, 620usize);
         let mut buf = vec![0u8; w * h * 3];
         {
@@ -298,48 +299,59 @@ mod tests {
             root.present().unwrap();
         }
         let RGBColor(r, g, b) = COLOURS[0];
-        let mut tops = Vec::new();
-        for x in 0..w {
-            let top = (0..h).find(|&y| {
-                let i = 3 * (y * w + x);
-                buf[i] == r && buf[i + 1] == g && buf[i + 2] == b
-            });
-            if let Some(y) = top {
-                tops.push((x, y));
-            }
-        }
-        tops
+        let is_curve = |x: usize, y: usize| {
+            let i = 3 * (y * w + x);
+            buf[i] == r && buf[i + 1] == g && buf[i + 2] == b
+        };
+        (0..w)
+            .filter_map(|x| {
+                let top = (0..h).find(|&y| is_curve(x, y))?;
+                let bottom = (0..h).rev().find(|&y| is_curve(x, y))?;
+                Some((x, top, bottom))
+            })
+            .collect()
     }
 
     #[test]
     fn a_monotone_pck_is_drawn_without_dips() {
-        // A typical PCK: a steep rise, a shoulder, then a slow climb (errors of one model).
-        let eps = pck_thresholds();
-        let errors: Vec<f64> = (0..400)
-            .map(|i| {
-                let t = i as f64 / 400.0;
-                0.002 + 0.03 * t * t + if i % 7 == 0 { 0.05 * t } else { 0.0 }
-            })
-            .collect();
-        let curve = PckCurve::new(&errors, 20, &eps);
+        // The phds curve of reports/phds/synth-seed17 (report.json, ε = 0 … 0.046, then flat):
+        // its old plot dipped near ε = 0.045 and at ε = 0.1 and hid half the line at 0.0000, 0.0718, 0.2247, 0.4047, 0.5518, 0.6553, 0.7353, 0.7894, 0.8341, 0.8682, 0.8965, 0.9224, 0.9365, 0.9529, 0.9635, 0.9682, 0.9682, 0.9765, 0.9800, 0.9800, 0.9812, 0.9812, 0.9812, 0.9835, 0.9835, 0.9847, 0.9859, 0.9882, 0.9882, 0.9894, 0.9894, 0.9894, 0.9894, 0.9906, 0.9906, 0.9918, 0.9918, 0.9918, 0.9918, 0.9941, 0.9941, 0.9941, 0.9941, 0.9953, 0.9953, 0.9965, 0.9988 1.
+        let mut pck = vec![
+            0.0000, 0.0718, 0.2247, 0.4047, 0.5518, 0.6553, 0.7353, 0.7894, 0.8341, 0.8682, 0.8965,
+            0.9224, 0.9365, 0.9529, 0.9635, 0.9682, 0.9682, 0.9765, 0.9800, 0.9800, 0.9812, 0.9812,
+            0.9812, 0.9835, 0.9835, 0.9847, 0.9859, 0.9882, 0.9882, 0.9894, 0.9894, 0.9894, 0.9894,
+            0.9906, 0.9906, 0.9918, 0.9918, 0.9918, 0.9918, 0.9941, 0.9941, 0.9941, 0.9941, 0.9953,
+            0.9953, 0.9965, 0.9988,
+        ];
+        pck.resize(101, 0.9988);
+        let curve = PckCurve {
+            eps: pck_thresholds(),
+            pck,
+        };
         assert!(
             curve.pck.windows(2).all(|w| w[0] <= w[1]),
             "the data is monotone"
         );
-        let tops = curve_top_rows(&curve);
-        assert!(tops.len() > 600, "curve spans {} columns", tops.len());
-        // Rows grow downwards: a monotone rising curve's top edge never goes down by more
-        // than a pixel of rounding from one column to the next.
-        let mut best = usize::MAX;
-        for &(x, y) in &tops {
+        let edges = curve_edges(&curve);
+        assert!(edges.len() > 600, "curve spans {} columns", edges.len());
+        // Rows grow downwards: both edges of a rising curve's stroke only go up (a pixel of
+        // rounding allowed), and the stroke never thins to one pixel.
+        let (x0, x1) = (edges[0].0, edges[edges.len() - 1].0);
+        let (mut top, mut bottom) = (usize::MAX, usize::MAX);
+        // The first and last columns are clipped by the axes.
+        for &(x, t, b) in edges.iter().filter(|e| e.0 > x0 + 2 && e.0 + 2 < x1) {
             assert!(
-                y <= best.saturating_add(1),
-                "dip at column {x}: row {y} below the curve's top so far {best}"
+                t <= top.saturating_add(1),
+                "dip at column {x}: top row {t} > {top}"
             );
-            best = best.min(y);
+            assert!(
+                b <= bottom.saturating_add(1),
+                "dip at column {x}: bottom row {b} > {bottom}"
+            );
+            top = top.min(t);
+            bottom = bottom.min(b);
+            assert!(b > t, "column {x}: the stroke is 1 px thick");
         }
-        // No gaps: every column between the first and the last holds the curve.
-        let (x0, x1) = (tops[0].0, tops[tops.len() - 1].0);
-        assert_eq!(tops.len(), x1 - x0 + 1, "the curve has gaps");
+        assert_eq!(edges.len(), x1 - x0 + 1, "the curve has gaps");
     }
 }
