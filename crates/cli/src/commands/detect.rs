@@ -624,7 +624,7 @@ fn run_directory(
         };
         let m = &listing.meshes[*i];
         let claim = output::Claim::path_for(&out_of(m));
-        if !g.quiet {
+        if !g.quiet && output::claim_owner(&claim).is_some() {
             eprintln!(
                 "waiting for run {pid}, which is doing {}",
                 out_of(m).display()

@@ -184,16 +184,22 @@ pub fn exit_code(e: &anyhow::Error) -> i32 {
 }
 
 /// The lines `main` prints for an error: the error, then each cause whose text the line
-/// before does not already contain (a cause often repeats inside its wrapper's message).
+/// before does not already contain (a cause often repeats inside its wrapper's message),
+/// without a leading `PATH: ` that the line before names already.
 pub fn error_lines(e: &anyhow::Error) -> Vec<String> {
     let mut lines = vec![format!("error: {e}")];
     let mut prev = e.to_string();
     for cause in e.chain().skip(1) {
-        let text = cause.to_string();
-        if !prev.contains(&text) {
+        let full = cause.to_string();
+        if !prev.contains(&full) {
+            // `PATH: what` under a line that names PATH already: only `what`.
+            let text = match full.split_once(": ") {
+                Some((head, rest)) if !rest.is_empty() && prev.contains(head) => rest,
+                _ => full.as_str(),
+            };
             lines.push(format!("  caused by: {text}"));
         }
-        prev = text;
+        prev = full;
     }
     lines
 }
@@ -305,7 +311,7 @@ mod tests {
         let io = std::io::Error::new(std::io::ErrorKind::NotFound, "No such file");
         let e = anyhow::Error::new(bodymark_data::Error::io("x.ply", io)).context("reading x.ply");
         let lines = error_lines(&e);
-        assert_eq!(lines.len(), 2, "{lines:?}");
+        assert_eq!(lines, ["error: reading x.ply", "  caused by: No such file"]);
         assert_eq!(exit_code(&e), 2);
         let f = anyhow::Error::new(Failed("2 of 3 meshes failed".into()));
         assert_eq!(exit_code(&f), 1);
