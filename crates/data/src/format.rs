@@ -385,6 +385,15 @@ pub fn check_output(path: &Path, overwrite: bool) -> Result<Target> {
 
 /// Follow symlinks (up to 32) to the path that receives the bytes, and classify it.
 fn resolve_target(path: &Path) -> Result<Target> {
+    // Let the kernel follow the links first: `/dev/stdout` ends in `/proc/self/fd/1`, whose
+    // target (`pipe:[…]`) is no path. What lives under /dev and /proc is always written
+    // through, like every FIFO, device or socket.
+    if let Ok(m) = std::fs::metadata(path) {
+        let virtual_fs = path.starts_with("/dev") || path.starts_with("/proc");
+        if !m.is_dir() && (!m.is_file() || virtual_fs) {
+            return Ok(Target::Special(path.to_path_buf()));
+        }
+    }
     let mut cur = path.to_path_buf();
     for _ in 0..32 {
         match std::fs::symlink_metadata(&cur) {
@@ -662,8 +671,13 @@ mod tests {
         std::os::unix::fs::symlink("later.json", d.join("dangling.json")).unwrap();
         write_bytes(&d.join("dangling.json"), b"made", false).unwrap();
         assert_eq!(std::fs::read(d.join("later.json")).unwrap(), b"made");
-        // A character device is written through and stays what it is.
+        // A character device is written through and stays what it is, also behind the
+        // /proc links of /dev/stdout.
         write_bytes(Path::new("/dev/null"), b"gone", false).unwrap();
+        assert!(matches!(
+            check_output(Path::new("/dev/stdout"), false),
+            Ok(Target::Special(_))
+        ));
         assert!(!std::fs::metadata("/dev/null").unwrap().is_file());
         // No temporary file is left behind.
         let left: Vec<_> = std::fs::read_dir(d)

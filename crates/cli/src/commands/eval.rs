@@ -101,7 +101,7 @@ pub(crate) fn print_summary(r: &Report) -> anyhow::Result<()> {
     outln!(
         "{} — {}, landmarks: {}",
         r.dataset.name,
-        super::output::plural(r.dataset.samples as usize, "sample", "samples"),
+        super::output::plural(r.dataset.samples, "sample", "samples"),
         r.landmark_set
     );
     // Models of a comparison across datasets are tagged with their dataset.
@@ -326,4 +326,22 @@ fn first_model_field(dir: &Path) -> Option<String> {
         .or_else(|| f.extra.get("model"))?
         .as_str()
         .map(str::to_string)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scoring_the_train_split_warns() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("a.ply"), b"placeholder").unwrap();
+        let truth = Dataset::open(dir.path()).unwrap();
+        let w = training_overlap(&truth, &[], Some("train"));
+        assert_eq!(w.len(), 1);
+        assert!(w[0].contains("'train' split") && w[0].contains("--split test"));
+        assert!(training_overlap(&truth, &[], Some("test")).is_empty());
+        // Predictions without a model file: nothing is knowable, no warning.
+        assert!(training_overlap(&truth, &[dir.path().to_path_buf()], None).is_empty());
+    }
 }

@@ -134,9 +134,9 @@ fn run_segment(args: &Args, g: &Global) -> anyhow::Result<()> {
         let t = &seg.header().training;
         outln!(
             "trained segment on {} ({}, {}) of {} in {seconds:.1} s -> {} ({:.1} KiB)",
-            super::output::plural(t.samples as usize, "mesh", "meshes"),
-            super::output::plural(t.subjects as usize, "subject", "subjects"),
-            super::output::plural(t.rows as usize, "row", "rows"),
+            super::output::plural(t.samples, "mesh", "meshes"),
+            super::output::plural(t.subjects, "subject", "subjects"),
+            super::output::plural(t.rows, "row", "rows"),
             t.dataset,
             args.output.display(),
             size as f64 / 1024.0
