@@ -388,12 +388,12 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
                 .with_file_name(format!("{stem}.{}", format.suffix()))
         }
     };
+    let chosen = choose(args.model.as_deref(), args.method.as_deref(), g)?;
     // Fail before the (possibly long) detection when an output cannot be written.
     check_output(&out, args.force, &args.input)?;
     if let Some(r) = &args.render {
         check_output(r, args.force, &args.input)?;
     }
-    let chosen = choose(args.model.as_deref(), args.method.as_deref(), g)?;
     if let Some(only) = &only {
         let placed = chosen.landmarker.landmarks();
         let absent: Vec<&str> = only
