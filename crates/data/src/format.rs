@@ -473,6 +473,18 @@ pub fn remove_stale_temps(dir: &Path) -> usize {
     removed
 }
 
+/// [`remove_stale_temps`] on `dir` once per process (writers of many files into one
+/// directory, like `synth`, scan it once, not once per file).
+fn clean_once(dir: &Path) {
+    static CLEANED: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+    let key = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
+    let Ok(mut done) = CLEANED.lock() else { return };
+    if !done.contains(&key) {
+        remove_stale_temps(dir);
+        done.push(key);
+    }
+}
+
 /// Write bytes to `path` safely:
 /// * a regular file is written atomically (temporary `.NAME.tmpPID` beside it, then moved
 ///   into place), and without `overwrite` it is created exclusively: a file that appeared
@@ -481,7 +493,7 @@ pub fn remove_stale_temps(dir: &Path) -> usize {
 /// * a FIFO or device (`/dev/null`, `/dev/stdout`, a named pipe) is opened and written
 ///   through, never replaced by a regular file;
 /// * the temporary file is removed on every error path, and stale temporary files of dead
-///   processes in the directory are removed first.
+///   processes in the directory are removed first (once per directory and process).
 ///
 /// Errors name `path`, never the temporary file.
 ///
@@ -501,7 +513,7 @@ pub fn write_bytes(path: &Path, bytes: &[u8], overwrite: bool) -> Result<()> {
         }
         Target::File(f) => f,
     };
-    remove_stale_temps(&parent_dir(&file));
+    clean_once(&parent_dir(&file));
     let tmp = temp_path(&file);
     // Our own leftover (an earlier write of this process that failed) may be replaced.
     let _ = std::fs::remove_file(&tmp);
