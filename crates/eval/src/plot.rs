@@ -128,15 +128,38 @@ fn write_pck_plot_with(
         .unwrap_or_default();
     let size = (900u32, 620u32);
     match ext.as_str() {
+        // Drawn in memory, then written with the safe writer (atomic, never replacing a
+        // FIFO or symlink with a regular file).
         "png" => {
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            draw(&root, curves, title, text).map_err(fail)?;
-            root.present().map_err(|e| fail(e.to_string()))
+            let mut rgb = vec![0u8; 3 * size.0 as usize * size.1 as usize];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+                draw(&root, curves, title, text).map_err(fail)?;
+                root.present().map_err(|e| fail(e.to_string()))?;
+            }
+            let mut bytes = Vec::new();
+            {
+                let mut enc = png::Encoder::new(&mut bytes, size.0, size.1);
+                enc.set_color(png::ColorType::Rgb);
+                enc.set_depth(png::BitDepth::Eight);
+                let mut w = enc.write_header().map_err(|e| fail(e.to_string()))?;
+                w.write_image_data(&rgb).map_err(|e| fail(e.to_string()))?;
+                w.finish().map_err(|e| fail(e.to_string()))?;
+            }
+            Ok(bodymark_data::format::write_bytes(path, &bytes, true)?)
         }
         "svg" => {
-            let root = SVGBackend::new(path, size).into_drawing_area();
-            draw(&root, curves, title, text).map_err(fail)?;
-            root.present().map_err(|e| fail(e.to_string()))
+            let mut svg = String::new();
+            {
+                let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+                draw(&root, curves, title, text).map_err(fail)?;
+                root.present().map_err(|e| fail(e.to_string()))?;
+            }
+            Ok(bodymark_data::format::write_bytes(
+                path,
+                svg.as_bytes(),
+                true,
+            )?)
         }
         other => Err(fail(format!(
             "unsupported plot format '.{other}': use .png or .svg"
@@ -163,7 +186,8 @@ fn draw<DB: DrawingBackend>(
         builder.x_label_area_size(8).y_label_area_size(8);
     }
     let mut chart = builder
-        .build_cartesian_2d(0f64..0.1f64, 0f64..1.0f64)
+        // Up to 1.02: a curve at PCK 1 is drawn whole, not half hidden by the frame.
+        .build_cartesian_2d(0f64..0.1f64, 0f64..1.02f64)
         .map_err(e)?;
     {
         let mut mesh = chart.configure_mesh();
@@ -191,9 +215,23 @@ fn draw<DB: DrawingBackend>(
             .copied()
             .zip(curve.pck.iter().copied())
             .collect();
+        // Each segment is drawn on its own (a convex quad) with a disc at each joint:
+        // plotters turns a wide polyline into one polygon whose inner joints self-intersect
+        // where segments are shorter than the stroke, which left notches and dips that the
+        // data does not have.
+        let style = colour.stroke_width(3);
         let series = chart
-            .draw_series(LineSeries::new(pts, colour.stroke_width(3)))
+            .draw_series(
+                pts.windows(2)
+                    .map(move |w| PathElement::new(vec![w[0], w[1]], style)),
+            )
             .map_err(e)?;
+        let series = {
+            let _ = series;
+            chart
+                .draw_series(pts.iter().map(move |&p| Circle::new(p, 1, colour.filled())))
+                .map_err(e)?
+        };
         if text {
             series.label(label.to_string()).legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
@@ -247,5 +285,73 @@ mod tests {
         }
         let e = write_pck_plot(&dir.path().join("x.jpg"), &curves, "PCK").unwrap_err();
         assert!(e.to_string().contains("use .png or .svg"), "{e}");
+    }
+
+    /// The top and bottom edges (smallest and largest row) of the first curve's colour in
+    /// each pixel column of a picture drawn without text, for the columns that hold it.
+    fn curve_edges(curve: &PckCurve) -> Vec<(usize, usize, usize)> {
+        let (w, h) = (900usize, 620usize);
+        let mut buf = vec![0u8; w * h * 3];
+        {
+            let root =
+                BitMapBackend::with_buffer(&mut buf, (w as u32, h as u32)).into_drawing_area();
+            draw(&root, &[("a", curve)], "", false).unwrap();
+            root.present().unwrap();
+        }
+        let RGBColor(r, g, b) = COLOURS[0];
+        let is_curve = |x: usize, y: usize| {
+            let i = 3 * (y * w + x);
+            buf[i] == r && buf[i + 1] == g && buf[i + 2] == b
+        };
+        (0..w)
+            .filter_map(|x| {
+                let top = (0..h).find(|&y| is_curve(x, y))?;
+                let bottom = (0..h).rev().find(|&y| is_curve(x, y))?;
+                Some((x, top, bottom))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_monotone_pck_is_drawn_without_dips() {
+        // The phds curve of reports/phds/synth-seed17 (report.json, ε = 0 … 0.046, then flat):
+        // its old plot dipped near ε = 0.045 and at ε = 0.1 and hid half the line at 0.0000, 0.0718, 0.2247, 0.4047, 0.5518, 0.6553, 0.7353, 0.7894, 0.8341, 0.8682, 0.8965, 0.9224, 0.9365, 0.9529, 0.9635, 0.9682, 0.9682, 0.9765, 0.9800, 0.9800, 0.9812, 0.9812, 0.9812, 0.9835, 0.9835, 0.9847, 0.9859, 0.9882, 0.9882, 0.9894, 0.9894, 0.9894, 0.9894, 0.9906, 0.9906, 0.9918, 0.9918, 0.9918, 0.9918, 0.9941, 0.9941, 0.9941, 0.9941, 0.9953, 0.9953, 0.9965, 0.9988 1.
+        let mut pck = vec![
+            0.0000, 0.0718, 0.2247, 0.4047, 0.5518, 0.6553, 0.7353, 0.7894, 0.8341, 0.8682, 0.8965,
+            0.9224, 0.9365, 0.9529, 0.9635, 0.9682, 0.9682, 0.9765, 0.9800, 0.9800, 0.9812, 0.9812,
+            0.9812, 0.9835, 0.9835, 0.9847, 0.9859, 0.9882, 0.9882, 0.9894, 0.9894, 0.9894, 0.9894,
+            0.9906, 0.9906, 0.9918, 0.9918, 0.9918, 0.9918, 0.9941, 0.9941, 0.9941, 0.9941, 0.9953,
+            0.9953, 0.9965, 0.9988,
+        ];
+        pck.resize(101, 0.9988);
+        let curve = PckCurve {
+            eps: pck_thresholds(),
+            pck,
+        };
+        assert!(
+            curve.pck.windows(2).all(|w| w[0] <= w[1]),
+            "the data is monotone"
+        );
+        let edges = curve_edges(&curve);
+        assert!(edges.len() > 600, "curve spans {} columns", edges.len());
+        // Rows grow downwards: both edges of a rising curve's stroke only go up (a pixel of
+        // rounding allowed), and the stroke never thins to one pixel.
+        let (x0, x1) = (edges[0].0, edges[edges.len() - 1].0);
+        let (mut top, mut bottom) = (usize::MAX, usize::MAX);
+        // The first and last columns are clipped by the axes.
+        for &(x, t, b) in edges.iter().filter(|e| e.0 > x0 + 2 && e.0 + 2 < x1) {
+            assert!(
+                t <= top.saturating_add(1),
+                "dip at column {x}: top row {t} > {top}"
+            );
+            assert!(
+                b <= bottom.saturating_add(1),
+                "dip at column {x}: bottom row {b} > {bottom}"
+            );
+            top = top.min(t);
+            bottom = bottom.min(b);
+            assert!(b > t, "column {x}: the stroke is 1 px thick");
+        }
+        assert_eq!(edges.len(), x1 - x0 + 1, "the curve has gaps");
     }
 }
