@@ -273,7 +273,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     }
     .with_context(|| format!("cannot write {}", out.display()))?;
     if !g.quiet {
-        println!(
+        outln!(
             "wrote {}: {} vertices, {} faces",
             out.display(),
             mesh.vertex_count(),

@@ -90,7 +90,9 @@ pub struct Args {
     /// Only these landmarks: a set (all, seed17, seed16, seed8) or a comma-separated list.
     #[arg(long, value_name = "SET")]
     pub landmarks: Option<String>,
-    /// Units of the mesh coordinates, recorded in the output: m, cm, mm, in [default: unknown].
+    /// Units of the mesh coordinates, recorded in the output: m, cm, mm, in [default: guessed
+    /// from the body's height when the guess is confident (as `bodymark info` shows it), else
+    /// unknown].
     #[arg(long, value_name = "U")]
     pub units: Option<Units>,
     /// Replace output files that exist.
@@ -199,7 +201,22 @@ fn detect_one(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
+    // Units: the user's, else the guess `info` shows when it is confident.
+    let (units, guessed) = if units == Units::Unknown {
+        let guess = bodymark_mesh::orient::guess_frame(&mesh).units;
+        if guess.confidence >= 0.5 {
+            (guess.units, guess.units != Units::Unknown)
+        } else {
+            (Units::Unknown, false)
+        }
+    } else {
+        (units, false)
+    };
     let mut file = pred.to_landmark_file(&name, units, chosen.landmarker.method());
+    if guessed {
+        file.extra
+            .insert("units_guessed".into(), serde_json::json!(true));
+    }
     file.extra
         .insert("model".into(), serde_json::json!(chosen.source));
     if let Some(p) = &chosen.model_file {

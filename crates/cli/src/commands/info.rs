@@ -1,7 +1,6 @@
 //! `bodymark info`: what a mesh holds, its defects, and guesses of its units and orientation.
 
 use super::Global;
-use anyhow::Context;
 use bodymark_mesh::io::{self, ReadInfo};
 use bodymark_mesh::orient::{self, AxisGuess};
 use bodymark_mesh::repair::{find_defects, repair, Defects, OutlierReport, RepairOptions};
@@ -565,13 +564,10 @@ fn read_error(path: &std::path::Path, e: bodymark_mesh::Error) -> anyhow::Error 
     anyhow::Error::new(bodymark_mesh::Error::Invalid(line))
 }
 
-/// Print to stdout; a closed pipe (`bodymark info … | head`) is not an error.
+/// Print to stdout through the shared writer (a closed pipe ends the program quietly, a full
+/// disk is an error: see `commands::output`).
 pub fn print_out(s: &str) -> anyhow::Result<()> {
-    use std::io::Write as _;
-    match std::io::stdout().lock().write_all(s.as_bytes()) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        r => Ok(r.context("cannot write to standard output")?),
-    }
+    Ok(crate::commands::output::stdout_write(format_args!("{s}"))?)
 }
 
 #[cfg(test)]
