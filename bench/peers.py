@@ -315,6 +315,9 @@ def targets(bm, results, k):
     return "\n".join(out)
 
 
+# Where docs/benchmarks.md's scan-size section (written by hand from bench/scan.sh) begins.
+SCAN_MARKER = "<!-- scan-sizes: bench/scan.sh -->"
+
 # Hand-written reading of the figures (update when the code changes).
 NOTES = """
 Notes: ratios move between runs by about ±30% when the machine is shared with other builds
@@ -427,8 +430,14 @@ def main():
     text = "\n".join(head) + "\n" + targets(bm, results, k) + "\n" + body + "\n"
     print(text)
     if a.write_doc:
+        # The scan-size section (bench/scan.sh) is kept as it is.
+        kept = ""
+        if os.path.exists(a.write_doc):
+            old = open(a.write_doc).read()
+            if SCAN_MARKER in old:
+                kept = "\n" + old[old.index(SCAN_MARKER):]
         with open(a.write_doc, "w") as fh:
-            fh.write(text)
+            fh.write(text + kept)
         print(f"wrote {a.write_doc}", file=sys.stderr)
     if a.fixture:
         write_fixture(a.fixture, a.repeat)

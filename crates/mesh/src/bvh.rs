@@ -4,7 +4,11 @@
 //! Built top-down with the surface area heuristic over 16 centroid bins per node
 //! (Wald, "On fast Construction of SAH-based Bounding Volume Hierarchies", IEEE Symposium on
 //! Interactive Ray Tracing 2007), leaves of at most 8 triangles. Triangles are copied into leaf
-//! order, so queries touch contiguous memory. Queries are exact in `f64`: closest points use
+//! order, so queries touch contiguous memory. Meshes of more than [`COMPACT_ABOVE`] faces (big
+//! scans) get a compact hierarchy instead, built in one sort: faces in Morton order of their
+//! centroids split at the middle of each range, and only the positions and the corner indices
+//! kept (about 50 instead of 200 bytes a face during the build); queries give the same
+//! distances, though a tie between equally close faces may pick another of them. Queries are exact in `f64`: closest points use
 //! Ericson's Voronoi-region test ([`closest_point_on_triangle`]) and rays the watertight test
 //! of Woop et al. 2013 ([`PreparedRay`]). A `Bvh` is immutable and `Sync`: share one between
 //! rayon workers.
@@ -92,11 +96,16 @@ struct Node {
 #[derive(Debug, Clone)]
 pub struct Bvh {
     nodes: Vec<Node>,
-    /// Triangle corners in leaf order.
+    /// Triangle corners in leaf order (empty for a compact hierarchy).
     tris: Vec<[DVec3; 3]>,
+    /// Compact hierarchy: the mesh's positions and each slot's corner indices.
+    compact: Option<(Vec<DVec3>, Vec<[u32; 3]>)>,
     /// Mesh face of each slot.
     face_of: Vec<u32>,
 }
+
+/// Meshes with more faces than this get a compact hierarchy (see the [module docs](self)).
+pub const COMPACT_ABOVE: usize = 250_000;
 
 const MAX_LEAF: usize = 8;
 const BINS: usize = 16;
@@ -142,19 +151,142 @@ impl Bvh {
     /// Build the hierarchy over all faces of `mesh` (a mesh without faces gives an empty
     /// hierarchy, for which [`Bvh::is_empty`] is true).
     pub fn new(mesh: &Mesh) -> Bvh {
+        if mesh.face_count() > COMPACT_ABOVE {
+            Self::build_compact(mesh)
+        } else {
+            Self::build(mesh)
+        }
+    }
+
+    /// The compact hierarchy of a huge mesh: faces sorted by the Morton code of their
+    /// centroid (Lauterbach et al., "Fast BVH Construction on GPUs", Eurographics 2009),
+    /// split at the middle of each range, bounds formed bottom-up; positions and corner
+    /// indices instead of copied triangles. Time `O(n log n)` for the sort alone, no per-face
+    /// temporaries beyond the 16-byte sort keys.
+    fn build_compact(mesh: &Mesh) -> Bvh {
         let n = mesh.face_count();
-        let tris_in: Vec<[DVec3; 3]> = (0..n).map(|f| mesh.triangle(f)).collect();
         let mut bvh = Bvh {
-            nodes: Vec::with_capacity(2 * n / 3 + 1),
-            tris: Vec::with_capacity(n),
+            nodes: Vec::with_capacity(n / 2 + 1),
+            tris: Vec::new(),
+            compact: Some((mesh.positions.clone(), Vec::with_capacity(n))),
             face_of: Vec::with_capacity(n),
         };
         if n == 0 {
             return bvh;
         }
-        let centroid: Vec<DVec3> = tris_in.iter().map(|t| (t[0] + t[1] + t[2]) / 3.0).collect();
-        let tmin: Vec<DVec3> = tris_in.iter().map(|t| t[0].min(t[1]).min(t[2])).collect();
-        let tmax: Vec<DVec3> = tris_in.iter().map(|t| t[0].max(t[1]).max(t[2])).collect();
+        let centroid = |f: usize| {
+            let t = mesh.triangle(f);
+            (t[0] + t[1] + t[2]) / 3.0
+        };
+        let (mut cmin, mut cmax) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for f in 0..n {
+            let c = centroid(f);
+            cmin = cmin.min(c);
+            cmax = cmax.max(c);
+        }
+        let scale = ((1u64 << 21) - 1) as f64 / (cmax - cmin).max_element().max(f64::MIN_POSITIVE);
+        // Spread the low 21 bits of x to every third bit.
+        fn spread(mut x: u64) -> u64 {
+            x &= 0x1f_ffff;
+            x = (x | x << 32) & 0x001f_0000_0000_ffff;
+            x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+            x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+            x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+            x = (x | x << 2) & 0x1249_2492_4924_9249;
+            x
+        }
+        let mut keys: Vec<(u64, u32)> = (0..n)
+            .map(|f| {
+                let q = (centroid(f) - cmin) * scale;
+                let code = spread(q.x as u64) | spread(q.y as u64) << 1 | spread(q.z as u64) << 2;
+                (code, f as u32)
+            })
+            .collect();
+        keys.sort_unstable();
+        let (positions, corners) = bvh.compact.as_mut().expect("compact");
+        for &(_, f) in &keys {
+            corners.push(mesh.faces[f as usize]);
+            bvh.face_of.push(f);
+        }
+        drop(keys);
+        let positions: &[DVec3] = positions;
+        let corners: &[[u32; 3]] = corners;
+        let blank = Node {
+            min: DVec3::ZERO,
+            max: DVec3::ZERO,
+            start: 0,
+            count: 0,
+        };
+        bvh.nodes.push(blank);
+        /// Fill node `node` over slots `start..end` and its subtree; returns its bounds.
+        fn fill(
+            nodes: &mut Vec<Node>,
+            node: usize,
+            start: usize,
+            end: usize,
+            positions: &[DVec3],
+            corners: &[[u32; 3]],
+        ) -> (DVec3, DVec3) {
+            let (min, max) = if end - start <= MAX_LEAF {
+                let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+                for c in &corners[start..end] {
+                    for &v in c {
+                        lo = lo.min(positions[v as usize]);
+                        hi = hi.max(positions[v as usize]);
+                    }
+                }
+                nodes[node].start = start as u32;
+                nodes[node].count = (end - start) as u32;
+                (lo, hi)
+            } else {
+                let left = nodes.len();
+                let blank = nodes[node];
+                nodes.push(blank);
+                nodes.push(blank);
+                let mid = start + (end - start) / 2;
+                let (a, b) = fill(nodes, left, start, mid, positions, corners);
+                let (c, d) = fill(nodes, left + 1, mid, end, positions, corners);
+                nodes[node].start = left as u32;
+                nodes[node].count = 0;
+                (a.min(c), b.max(d))
+            };
+            nodes[node].min = min;
+            nodes[node].max = max;
+            (min, max)
+        }
+        fill(&mut bvh.nodes, 0, 0, n, positions, corners);
+        bvh
+    }
+
+    fn build(mesh: &Mesh) -> Bvh {
+        let n = mesh.face_count();
+        let mut bvh = Bvh {
+            nodes: Vec::with_capacity(2 * n / 3 + 1),
+            tris: Vec::with_capacity(n),
+            compact: None,
+            face_of: Vec::with_capacity(n),
+        };
+        if n == 0 {
+            return bvh;
+        }
+        let centroid: Vec<DVec3> = (0..n)
+            .map(|f| {
+                let t = mesh.triangle(f);
+                (t[0] + t[1] + t[2]) / 3.0
+            })
+            .collect();
+        let tmin: Vec<DVec3> = (0..n)
+            .map(|f| {
+                let t = mesh.triangle(f);
+                t[0].min(t[1]).min(t[2])
+            })
+            .collect();
+        let tmax: Vec<DVec3> = (0..n)
+            .map(|f| {
+                let t = mesh.triangle(f);
+                t[0].max(t[1]).max(t[2])
+            })
+            .collect();
         let mut order: Vec<u32> = (0..n as u32).collect();
         bvh.nodes.push(Node {
             min: DVec3::ZERO,
@@ -207,9 +339,9 @@ impl Bvh {
                     stack.push((left, start, mid));
                 }
                 None => {
-                    let first = bvh.tris.len();
+                    let first = bvh.face_of.len();
                     for &i in items.iter() {
-                        bvh.tris.push(tris_in[i as usize]);
+                        bvh.tris.push(mesh.triangle(i as usize));
                         bvh.face_of.push(i);
                     }
                     bvh.nodes[node] = Node {
@@ -226,12 +358,21 @@ impl Bvh {
 
     /// `true` when the mesh had no faces (queries then find nothing).
     pub fn is_empty(&self) -> bool {
-        self.tris.is_empty()
+        self.face_of.is_empty()
     }
 
     /// Number of triangles.
     pub fn len(&self) -> usize {
-        self.tris.len()
+        self.face_of.len()
+    }
+
+    /// The corners of the triangle in `slot`.
+    #[inline]
+    fn tri(&self, slot: usize) -> [DVec3; 3] {
+        match &self.compact {
+            None => self.tris[slot],
+            Some((positions, corners)) => corners[slot].map(|v| positions[v as usize]),
+        }
     }
 
     /// Bounding box of all triangles, or `None` when empty.
@@ -279,7 +420,7 @@ impl Bvh {
             if node.count > 0 {
                 let s = node.start as usize;
                 for slot in s..s + node.count as usize {
-                    let [a, b, c] = self.tris[slot];
+                    let [a, b, c] = self.tri(slot);
                     let (q, w) = closest_point_on_triangle(p, a, b, c);
                     let d2 = q.distance_squared(p);
                     if d2 < best || (d2 == best && found.is_none()) {
@@ -368,7 +509,7 @@ impl Bvh {
     }
 
     fn hit(&self, ray: &Ray, slot: usize, t: f64, w: [f64; 3]) -> RayHit {
-        let [a, b, c] = self.tris[slot];
+        let [a, b, c] = self.tri(slot);
         let face = self.face_of[slot];
         RayHit {
             t,
@@ -419,7 +560,7 @@ impl Bvh {
                     if ray.skip_face == Some(self.face_of[slot]) {
                         continue;
                     }
-                    let [a, b, c] = self.tris[slot];
+                    let [a, b, c] = self.tri(slot);
                     if let Some((t, w)) = pr.intersect(a, b, c, ray.t_min, t_max) {
                         let (stop, new_max) = on_hit(slot, t, w, self);
                         if stop {
@@ -540,6 +681,35 @@ mod tests {
     use crate::shapes;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn compact_layout_gives_the_same_answers() {
+        let m = jittered(7);
+        let (full, compact) = (Bvh::build(&m), Bvh::build_compact(&m));
+        assert!(compact.tris.is_empty() && !full.tris.is_empty());
+        assert_eq!(full.len(), compact.len());
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut hits = 0;
+        for _ in 0..300 {
+            let p = DVec3::new(
+                rng.random_range(-2.0..2.0),
+                rng.random_range(-2.0..2.0),
+                rng.random_range(-1.0..1.0),
+            );
+            let (a, b) = (full.closest_point(p), compact.closest_point(p));
+            assert_eq!(a.distance, b.distance);
+            assert_eq!(m.point_at(&b.point), b.position);
+            let d = DVec3::new(rng.random_range(-1.0..1.0), 0.3, -0.2);
+            let (a, b) = (full.ray_cast(p, d, 10.0), compact.ray_cast(p, d, 10.0));
+            assert_eq!(a.map(|h| h.t), b.map(|h| h.t));
+            hits += usize::from(a.is_some());
+        }
+        assert!(hits > 30, "{hits}");
+        assert_eq!(
+            full.bounding_box().unwrap(),
+            compact.bounding_box().unwrap()
+        );
+    }
 
     fn jittered(seed: u64) -> Mesh {
         let mut m = shapes::torus(1.0, 0.3, 40, 20);

@@ -11,6 +11,16 @@
 //! The simplifier works on triangle counts; [`simplify`] iterates on the triangle target
 //! until the *vertex* count is within [`SimplifyOptions::tolerance`] of the request.
 //!
+//! **Huge inputs** (more than [`SimplifyOptions::fast_above`] referenced vertices, default
+//! [`FAST_ABOVE`]) first go through a linear-time stage, [`cluster`]: vertex clustering on a
+//! uniform grid (Rossignac and Borrel, "Multi-resolution 3D approximations for rendering
+//! complex scenes", 1993) in which a cluster is a cell's vertices *connected within the cell*
+//! (so two sheets that pass through one cell, such as touching thighs, are not welded), each
+//! represented by its input vertex nearest to the cluster's mean. That brings a 1M-vertex scan
+//! to about [`FIRST_STAGE_VERTICES`] in one pass over the faces; the quality-driven simplifier
+//! then runs on that. The result is still a subset of the input's vertices. Smaller inputs
+//! take exactly the path they took before the stage existed.
+//!
 //! ```
 //! use bodymark_mesh::{shapes, simplify::{simplify, SimplifyOptions}};
 //! let sphere = shapes::icosphere(1.0, 5); // 10242 vertices
@@ -23,7 +33,8 @@
 //! ```
 
 use crate::bvh::Bvh;
-use crate::{Error, Mesh, Result, SurfacePoint};
+use crate::hash::FxHashSet;
+use crate::{Aabb, DVec3, Error, Mesh, Result, SurfacePoint};
 use meshopt::{SimplifyOptions as Flags, SimplifyVertex, VertexDataAdapter};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -57,7 +68,24 @@ pub struct SimplifyOptions {
     pub regularize: bool,
     /// Vertices of the input that must survive (e.g. landmark vertices).
     pub keep_vertices: Vec<u32>,
+    /// Inputs with more referenced vertices than this are first reduced by the linear
+    /// clustering stage ([`cluster`]) to about [`SimplifyOptions::first_stage_vertices`] (or
+    /// 8× the target, whichever is more; the stage runs only when the input has at least
+    /// twice that). Default `Some(`[`FAST_ABOVE`]`)`; `None` always runs the quality-driven
+    /// simplifier on the whole input (slow on millions of vertices). The stage is skipped
+    /// with [`SimplifyOptions::lock_border`].
+    pub fast_above: Option<usize>,
+    /// Vertices the clustering stage aims at (default [`FIRST_STAGE_VERTICES`]).
+    pub first_stage_vertices: usize,
 }
+
+/// Default [`SimplifyOptions::fast_above`]: inputs up to 200 000 referenced vertices take
+/// the quality-driven simplifier alone, as before the clustering stage existed.
+pub const FAST_ABOVE: usize = 200_000;
+
+/// Default [`SimplifyOptions::first_stage_vertices`]: what the clustering stage leaves for the
+/// quality-driven simplifier.
+pub const FIRST_STAGE_VERTICES: usize = 100_000;
 
 impl Default for SimplifyOptions {
     fn default() -> Self {
@@ -68,6 +96,8 @@ impl Default for SimplifyOptions {
             lock_border: false,
             regularize: true,
             keep_vertices: Vec::new(),
+            fast_above: Some(FAST_ABOVE),
+            first_stage_vertices: FIRST_STAGE_VERTICES,
         }
     }
 }
@@ -172,7 +202,7 @@ pub fn simplify(
     target_vertices: usize,
     options: &SimplifyOptions,
 ) -> Result<Simplified> {
-    Simplifier::new(mesh, options)?.simplify(target_vertices)
+    Simplifier::with_target(mesh, options, Some(target_vertices))?.simplify(target_vertices)
 }
 
 /// A simplifier prepared for one mesh (scaled positions, locks, random attributes), for
@@ -180,14 +210,18 @@ pub fn simplify(
 pub struct Simplifier<'a> {
     mesh: &'a Mesh,
     options: SimplifyOptions,
+    /// The index buffer the runs work on (numbering of `positions`).
     indices: Vec<u32>,
+    /// The vertices the runs work on, scaled: every input vertex, or after the clustering
+    /// stage only the clusters' representatives.
     positions: Vec<[f32; 3]>,
     locks: Vec<SimplifyVertex>,
     attributes: Vec<f32>,
     scale: f64,
     referenced: usize,
-    /// One original face corner per vertex (for `vertex_points`).
-    corner_of: Vec<SurfacePoint>,
+    /// After the clustering stage: the input vertex of each working vertex, and the largest
+    /// distance by which the stage moved an input vertex (`None`: the runs see the input).
+    stage: Option<(Vec<u32>, f64)>,
 }
 
 impl<'a> Simplifier<'a> {
@@ -196,55 +230,102 @@ impl<'a> Simplifier<'a> {
     /// # Errors
     /// As [`simplify`].
     pub fn new(mesh: &'a Mesh, options: &SimplifyOptions) -> Result<Self> {
+        Self::with_target(mesh, options, None)
+    }
+
+    /// [`Simplifier::new`] for a known target, which lets huge meshes take the clustering
+    /// stage (see [`SimplifyOptions::fast_above`]).
+    fn with_target(
+        mesh: &'a Mesh,
+        options: &SimplifyOptions,
+        target: Option<usize>,
+    ) -> Result<Self> {
         mesh.validate()?;
         if mesh.faces.is_empty() {
             return Err(Error::Empty("cannot simplify a mesh without faces".into()));
         }
         let n = mesh.vertex_count();
+        for &v in &options.keep_vertices {
+            if v as usize >= n {
+                return Err(Error::Invalid(format!(
+                    "keep_vertices names vertex {v}, but the mesh has only {n} vertices"
+                )));
+            }
+        }
         let bb = mesh.bounding_box().expect("a mesh with faces has vertices");
         let center = bb.center();
         let scale = bb.diagonal().max(f64::MIN_POSITIVE);
-        let positions: Vec<[f32; 3]> = mesh
-            .positions
-            .iter()
-            .map(|p| ((*p - center) / scale).as_vec3().to_array())
-            .collect();
+        let scaled = |p: &DVec3| ((*p - center) / scale).as_vec3().to_array();
+        let referenced = referenced_count(mesh);
+        let first_stage = target.map(|t| options.first_stage_vertices.max(8 * t));
+        let fast = match (options.fast_above, first_stage) {
+            (Some(above), Some(stage)) => {
+                !options.lock_border && referenced > above && referenced > 2 * stage
+            }
+            _ => false,
+        };
+        let random = |count: usize| -> Vec<f32> {
+            match options.seed {
+                Some(seed) => {
+                    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                    (0..count).map(|_| rng.random::<f32>()).collect()
+                }
+                None => Vec::new(),
+            }
+        };
+        if fast {
+            let c = cluster(
+                mesh,
+                first_stage.expect("fast implies a target"),
+                &options.keep_vertices,
+            );
+            let mut compact = vec![u32::MAX; n];
+            for (k, &v) in c.vertices.iter().enumerate() {
+                compact[v as usize] = k as u32;
+            }
+            let indices = c.indices.iter().map(|&v| compact[v as usize]).collect();
+            let mut locks = vec![SimplifyVertex::None; c.vertices.len()];
+            for &v in &options.keep_vertices {
+                if compact[v as usize] != u32::MAX {
+                    locks[compact[v as usize] as usize] = SimplifyVertex::Lock;
+                }
+            }
+            let all = random(n);
+            let attributes = if all.is_empty() {
+                all
+            } else {
+                c.vertices.iter().map(|&v| all[v as usize]).collect()
+            };
+            return Ok(Simplifier {
+                mesh,
+                options: options.clone(),
+                indices,
+                positions: c
+                    .vertices
+                    .iter()
+                    .map(|&v| scaled(&mesh.positions[v as usize]))
+                    .collect(),
+                locks,
+                attributes,
+                scale,
+                referenced,
+                stage: Some((c.vertices, c.max_shift)),
+            });
+        }
         let mut locks = vec![SimplifyVertex::None; n];
         for &v in &options.keep_vertices {
-            let slot = locks.get_mut(v as usize).ok_or_else(|| {
-                Error::Invalid(format!(
-                    "keep_vertices names vertex {v}, but the mesh has only {n} vertices"
-                ))
-            })?;
-            *slot = SimplifyVertex::Lock;
-        }
-        let attributes = match options.seed {
-            Some(seed) => {
-                let mut rng = ChaCha8Rng::seed_from_u64(seed);
-                (0..n).map(|_| rng.random::<f32>()).collect()
-            }
-            None => Vec::new(),
-        };
-        let mut corner_of = vec![SurfacePoint::at_corner(u32::MAX, 0); n];
-        let mut referenced = 0;
-        for (f, tri) in mesh.faces.iter().enumerate().rev() {
-            for (k, &v) in tri.iter().enumerate() {
-                if corner_of[v as usize].face == u32::MAX {
-                    referenced += 1;
-                }
-                corner_of[v as usize] = SurfacePoint::at_corner(f as u32, k);
-            }
+            locks[v as usize] = SimplifyVertex::Lock;
         }
         Ok(Simplifier {
             mesh,
             options: options.clone(),
             indices: mesh.faces.iter().flatten().copied().collect(),
-            positions,
+            positions: mesh.positions.iter().map(scaled).collect(),
             locks,
-            attributes,
+            attributes: random(n),
             scale,
             referenced,
-            corner_of,
+            stage: None,
         })
     }
 
@@ -290,18 +371,22 @@ impl<'a> Simplifier<'a> {
                 "cannot simplify to {target_vertices} vertices: the target must be at least 4"
             )));
         }
-        let mesh = self.mesh;
-        if self.referenced <= target_vertices {
+        if self.referenced <= target_vertices && self.stage.is_none() {
             return Ok(self.build(&self.indices, 0.0));
         }
         let target = target_vertices as f64;
         let tol = self.options.tolerance.max(0.0);
+        let working = self.positions.len();
+        let faces = self.indices.len() / 3;
         // Euler: a closed surface has about twice as many triangles as vertices.
-        let ratio = mesh.face_count() as f64 / self.referenced as f64;
+        let ratio = match &self.stage {
+            Some((kept, _)) => faces as f64 / kept.len().max(1) as f64,
+            None => faces as f64 / self.referenced as f64,
+        };
         let mut tri_target = (target * ratio).round().max(4.0);
         let mut best: Option<(Vec<u32>, f32, usize)> = None;
         let mut tried = Vec::new();
-        let mut used = vec![false; mesh.vertex_count()];
+        let mut used = vec![false; working];
         for _ in 0..8 {
             let t = tri_target as usize;
             if tried.contains(&t) {
@@ -329,11 +414,17 @@ impl<'a> Simplifier<'a> {
             // Correct the triangle target by the observed vertex ratio.
             tri_target = (tri_target * target / count as f64).round().max(4.0);
         }
-        let (idx, err, _) = best.expect("at least one run");
-        Ok(self.build(&idx, f64::from(err) * self.scale))
+        let (mut idx, err, _) = best.expect("at least one run");
+        let mut error = f64::from(err) * self.scale;
+        if let Some((kept, shift)) = &self.stage {
+            idx.iter_mut().for_each(|v| *v = kept[*v as usize]);
+            error += shift;
+        }
+        Ok(self.build(&idx, error))
     }
 
-    /// Compact the index buffer into a mesh of the kept vertices (in original order).
+    /// Compact the index buffer (input numbering) into a mesh of the kept vertices (in
+    /// original order).
     fn build(&self, idx: &[u32], error: f64) -> Simplified {
         let mesh = self.mesh;
         let mut new_of_old = vec![u32::MAX; mesh.vertex_count()];
@@ -371,16 +462,238 @@ impl<'a> Simplifier<'a> {
                 .as_ref()
                 .map(|l| original_vertex.iter().map(|i| l[pick(i)]).collect()),
         };
-        let vertex_points = original_vertex
-            .iter()
-            .map(|&o| self.corner_of[o as usize])
-            .collect();
+        // Each kept vertex as a corner of the first input face that uses it (the last such
+        // corner when a face repeats it).
+        let unset = SurfacePoint::at_corner(u32::MAX, 0);
+        let mut vertex_points = vec![unset; original_vertex.len()];
+        for (f, tri) in mesh.faces.iter().enumerate() {
+            for (k, &v) in tri.iter().enumerate() {
+                let s = new_of_old[v as usize];
+                if s != u32::MAX {
+                    let p = &mut vertex_points[s as usize];
+                    if p.face == u32::MAX || p.face == f as u32 {
+                        *p = SurfacePoint::at_corner(f as u32, k);
+                    }
+                }
+            }
+        }
         Simplified {
             mesh: out,
             original_vertex,
             vertex_points,
             error,
         }
+    }
+}
+
+/// The clustering stage alone, for pipelines that repair a huge scan before simplifying it:
+/// `Some(mesh)` of the clusters' representatives (positions only, faces as [`cluster`] gives
+/// them, in the order of the representatives) when `mesh` is large enough for
+/// [`simplify`] to take the stage on its way to `target_vertices` with `options`, else `None`
+/// (use the mesh as it is). Repairing the ~100k-vertex result instead of the whole scan is
+/// what makes a million-vertex scan cheap; the quality-driven simplifier then takes it to the
+/// target.
+pub fn first_stage(mesh: &Mesh, target_vertices: usize, options: &SimplifyOptions) -> Option<Mesh> {
+    let stage = options.first_stage_vertices.max(8 * target_vertices);
+    let above = options.fast_above?;
+    if options.lock_border || mesh.vertex_count() <= above.max(2 * stage) {
+        return None;
+    }
+    let referenced = referenced_count(mesh);
+    if referenced <= above || referenced <= 2 * stage {
+        return None;
+    }
+    let c = cluster(mesh, stage, &options.keep_vertices);
+    let mut compact = vec![u32::MAX; mesh.vertex_count()];
+    for (k, &v) in c.vertices.iter().enumerate() {
+        compact[v as usize] = k as u32;
+    }
+    Some(Mesh {
+        positions: c
+            .vertices
+            .iter()
+            .map(|&v| mesh.positions[v as usize])
+            .collect(),
+        faces: c
+            .indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]].map(|v| compact[v as usize]))
+            .collect(),
+        ..Default::default()
+    })
+}
+
+/// Vertices of `mesh` used by at least one face.
+fn referenced_count(mesh: &Mesh) -> usize {
+    let mut seen = vec![false; mesh.vertex_count()];
+    let mut count = 0;
+    for &v in mesh.faces.iter().flatten() {
+        if !std::mem::replace(&mut seen[v as usize], true) {
+            count += 1;
+        }
+    }
+    count
+}
+
+/// The result of [`cluster`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Clustered {
+    /// The clusters' representatives (input vertex indices), one per cluster, in the order of
+    /// each cluster's lowest input vertex.
+    pub vertices: Vec<u32>,
+    /// Triangles between representatives, in input vertex numbering: every input face whose
+    /// corners fall into three different clusters, once per set of three (faces that only
+    /// differ by orientation or rotation are kept once, the first met).
+    pub indices: Vec<u32>,
+    /// Edge length of the grid's cubic cells, in mesh units.
+    pub cell: f64,
+    /// The largest distance from an input vertex to its cluster's representative.
+    pub max_shift: f64,
+}
+
+/// Reduce `mesh` to about `target` vertices by vertex clustering on a uniform grid
+/// (Rossignac and Borrel 1993), in time linear in its size: a cluster is the set of a cell's
+/// vertices joined by edges inside the cell (a union–find over the edges whose ends share a
+/// cell), so separate sheets crossing one cell stay apart; the representative is the cluster's
+/// input vertex nearest to the cluster's mean (the lowest index among equals). Vertices in
+/// `keep` form clusters of their own. The cell size comes from the mean edge length of a
+/// sample of faces, corrected once by the count the first pass gives.
+///
+/// # Panics
+/// If a face or `keep` names a vertex out of range (validate the mesh first).
+pub fn cluster(mesh: &Mesh, target: usize, keep: &[u32]) -> Clustered {
+    let n = mesh.vertex_count();
+    let Some(bb) = Aabb::from_points(&mesh.positions) else {
+        return Clustered {
+            vertices: Vec::new(),
+            indices: Vec::new(),
+            cell: 0.0,
+            max_shift: 0.0,
+        };
+    };
+    let referenced = referenced_count(mesh).max(1);
+    let target = target.max(4);
+    // Mean edge length over a fixed stride of faces (at most ~65k of them).
+    let stride = (mesh.face_count() / 65_536).max(1);
+    let (mut sum, mut edges) = (0.0, 0usize);
+    for f in (0..mesh.face_count()).step_by(stride) {
+        let [a, b, c] = mesh.triangle(f);
+        sum += a.distance(b) + b.distance(c) + c.distance(a);
+        edges += 3;
+    }
+    let edge = if edges > 0 { sum / edges as f64 } else { 0.0 };
+    let floor = bb.diagonal() * 2f64.powi(-20);
+    // A surface crosses about 1.5·A/h² cells of size h and holds about A/(0.87·e²) vertices of
+    // edge e: h = e·sqrt(1.3·n/target) gives about `target` cells.
+    let mut cell = (edge * (1.3 * referenced as f64 / target as f64).sqrt()).max(floor);
+    let mut locked = vec![false; n];
+    for &v in keep {
+        locked[v as usize] = true;
+    }
+    let mut pass = cluster_pass(mesh, &bb, cell, &locked);
+    let count = pass.vertices.len();
+    if count > 0 && !(target as f64 / 1.5..=target as f64 * 1.5).contains(&(count as f64)) {
+        cell = (cell * (count as f64 / target as f64).sqrt()).max(floor);
+        pass = cluster_pass(mesh, &bb, cell, &locked);
+    }
+    pass
+}
+
+/// One clustering pass with cubic cells of edge `cell` (see [`cluster`]).
+fn cluster_pass(mesh: &Mesh, bb: &Aabb, cell: f64, locked: &[bool]) -> Clustered {
+    let n = mesh.vertex_count();
+    const AXIS: u64 = (1 << 21) - 1;
+    let key = |p: DVec3| -> u64 {
+        let q = (p - bb.min) / cell;
+        let k = |x: f64| (x.max(0.0) as u64).min(AXIS);
+        k(q.x) | (k(q.y) << 21) | (k(q.z) << 42)
+    };
+    let keys: Vec<u64> = mesh.positions.iter().map(|&p| key(p)).collect();
+    // Union–find over the edges inside a cell; the root is the lowest vertex of its set.
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn find(parent: &mut [u32], mut v: u32) -> u32 {
+        while parent[v as usize] != v {
+            let g = parent[parent[v as usize] as usize];
+            parent[v as usize] = g;
+            v = g;
+        }
+        v
+    }
+    for t in &mesh.faces {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            if keys[a as usize] != keys[b as usize] || locked[a as usize] || locked[b as usize] {
+                continue;
+            }
+            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+            if ra != rb {
+                let (lo, hi) = (ra.min(rb), ra.max(rb));
+                parent[hi as usize] = lo;
+            }
+        }
+    }
+    drop(keys);
+    let mut on_face = vec![false; n];
+    for &v in mesh.faces.iter().flatten() {
+        on_face[v as usize] = true;
+    }
+    // Cluster ids in the order of each cluster's lowest vertex (its root).
+    let mut cid = vec![u32::MAX; n];
+    let mut sums: Vec<(DVec3, u32)> = Vec::new();
+    for v in 0..n {
+        if !on_face[v] {
+            continue;
+        }
+        let r = find(&mut parent, v as u32) as usize;
+        if cid[r] == u32::MAX {
+            cid[r] = sums.len() as u32;
+            sums.push((DVec3::ZERO, 0));
+        }
+        let c = cid[r];
+        cid[v] = c;
+        let s = &mut sums[c as usize];
+        s.0 += mesh.positions[v];
+        s.1 += 1;
+    }
+    drop(parent);
+    let means: Vec<DVec3> = sums.iter().map(|(s, k)| *s / f64::from(*k)).collect();
+    drop(sums);
+    let mut rep = vec![(u32::MAX, f64::INFINITY); means.len()];
+    for v in 0..n {
+        if cid[v] == u32::MAX {
+            continue;
+        }
+        let c = cid[v] as usize;
+        let d = mesh.positions[v].distance_squared(means[c]);
+        if d < rep[c].1 {
+            rep[c] = (v as u32, d);
+        }
+    }
+    let vertices: Vec<u32> = rep.iter().map(|r| r.0).collect();
+    let mut max_shift = 0.0f64;
+    for v in 0..n {
+        if cid[v] != u32::MAX {
+            let r = vertices[cid[v] as usize] as usize;
+            max_shift = max_shift.max(mesh.positions[v].distance(mesh.positions[r]));
+        }
+    }
+    let mut seen: FxHashSet<[u32; 3]> = FxHashSet::default();
+    let mut indices = Vec::new();
+    for t in &mesh.faces {
+        let c = t.map(|v| cid[v as usize]);
+        if c[0] == c[1] || c[1] == c[2] || c[2] == c[0] {
+            continue;
+        }
+        let mut s = c;
+        s.sort_unstable();
+        if seen.insert(s) {
+            indices.extend(c.map(|k| vertices[k as usize]));
+        }
+    }
+    Clustered {
+        vertices,
+        indices,
+        cell,
+        max_shift,
     }
 }
 
@@ -532,6 +845,162 @@ mod tests {
         for (v, p) in back.iter().enumerate() {
             assert!(s.mesh.point_at(p).distance(m.positions[v]) < 0.05);
         }
+    }
+
+    /// A bumpy icosphere (`level` 6: 40 962 vertices, 7: 163 842).
+    fn bumpy(level: u32) -> Mesh {
+        let mut m = shapes::icosphere(1.0, level);
+        for p in m.positions.iter_mut() {
+            let u = p.normalize();
+            *p = u * (1.0 + 0.1 * (3.0 * u.x).sin() * (2.0 * u.y).cos() + 0.05 * (5.0 * u.z).sin());
+        }
+        m
+    }
+
+    /// Largest distance from sample points of `a` (vertices and face centroids) to the surface
+    /// of `b`.
+    fn one_sided_hausdorff(a: &Mesh, b: &Mesh) -> f64 {
+        let bvh = Bvh::new(b);
+        let mut d = a
+            .positions
+            .iter()
+            .map(|&p| bvh.closest_point(p).distance)
+            .fold(0.0, f64::max);
+        for f in 0..a.face_count() {
+            let [x, y, z] = a.triangle(f);
+            d = d.max(bvh.closest_point((x + y + z) / 3.0).distance);
+        }
+        d
+    }
+
+    fn fast(first_stage_vertices: usize) -> SimplifyOptions {
+        SimplifyOptions {
+            fast_above: Some(20_000),
+            first_stage_vertices,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn clustering_stage_keeps_the_surface_and_its_topology() {
+        let fine = bumpy(7); // 163 842 vertices
+        let s = simplify(&fine, 2000, &fast(20_000)).unwrap();
+        let slow = simplify(
+            &fine,
+            2000,
+            &SimplifyOptions {
+                fast_above: None,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        s.mesh.validate().unwrap();
+        let nv = s.mesh.vertex_count();
+        assert!((nv as f64 - 2000.0).abs() <= 40.0, "{nv}");
+        // Still a subset of the input's vertices, with exact corners for the back-map.
+        for (v, &o) in s.original_vertex.iter().enumerate() {
+            assert_eq!(s.mesh.positions[v], fine.positions[o as usize]);
+            assert_eq!(
+                fine.point_at(&s.vertex_points[v]),
+                fine.positions[o as usize]
+            );
+        }
+        // A closed 2-manifold sphere: every edge in exactly two faces, Euler characteristic 2.
+        let mut edges = std::collections::HashMap::new();
+        for f in &s.mesh.faces {
+            for (a, b) in [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])] {
+                *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+            }
+        }
+        assert!(edges.values().all(|&c| c == 2));
+        assert_eq!(
+            nv as i64 - edges.len() as i64 + s.mesh.face_count() as i64,
+            2
+        );
+        // Both ways within a small fraction of the working edge length, and not worse than
+        // the quality-driven simplifier alone on the whole input by more than that.
+        let edge = s.mesh.mean_edge_length();
+        let to_input = one_sided_hausdorff(&s.mesh, &fine);
+        let from_input = one_sided_hausdorff(&fine, &s.mesh);
+        let slow_to = one_sided_hausdorff(&slow.mesh, &fine);
+        let slow_from = one_sided_hausdorff(&fine, &slow.mesh);
+        assert!(to_input < 0.1 * edge, "{to_input} vs edge {edge}");
+        assert!(from_input < 0.15 * edge, "{from_input} vs edge {edge}");
+        assert!(to_input < slow_to + 0.05 * edge, "{to_input} vs {slow_to}");
+        assert!(
+            from_input < slow_from + 0.05 * edge,
+            "{from_input} vs {slow_from}"
+        );
+        assert!(s.error >= 0.0 && s.error < edge, "{}", s.error);
+    }
+
+    #[test]
+    fn the_quadric_stage_never_sees_the_whole_input() {
+        // Linear by construction: the clustering stage is one pass over the faces with a hash
+        // per face, and what the (superlinear) quadric simplifier then works on is bounded by
+        // the first-stage size, whatever the input's size.
+        for level in [6, 7] {
+            let fine = bumpy(level);
+            let prepared = Simplifier::with_target(&fine, &fast(8_000), Some(500)).unwrap();
+            let working = prepared.positions.len();
+            assert!(prepared.stage.is_some());
+            assert!(
+                (5_000..12_000).contains(&working),
+                "level {level}: {working}"
+            );
+            assert!(prepared.indices.len() / 3 < 3 * working);
+            let s = prepared.simplify(500).unwrap();
+            assert!((s.mesh.vertex_count() as f64 - 500.0).abs() <= 10.0);
+        }
+        // Below the threshold nothing changes: the stage is not taken.
+        let m = bumpy(6);
+        let prepared =
+            Simplifier::with_target(&m, &SimplifyOptions::default(), Some(2000)).unwrap();
+        assert!(prepared.stage.is_none());
+        assert_eq!(prepared.positions.len(), m.vertex_count());
+    }
+
+    #[test]
+    fn clusters_do_not_weld_separate_sheets() {
+        // Two parallel grids 0.3 cells apart: one cluster cell holds both, but no edge joins
+        // them inside it, so they stay two pieces.
+        let grid = |z: f64| {
+            let n = 60;
+            let mut positions = Vec::new();
+            for j in 0..=n {
+                for i in 0..=n {
+                    positions.push(DVec3::new(i as f64 / n as f64, j as f64 / n as f64, z));
+                }
+            }
+            let mut faces = Vec::new();
+            let at = |i: u32, j: u32| j * (n + 1) + i;
+            for j in 0..n {
+                for i in 0..n {
+                    faces.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                    faces.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+                }
+            }
+            Mesh::new(positions, faces).unwrap()
+        };
+        let (a, b) = (grid(0.0), grid(0.01));
+        let offset = a.vertex_count() as u32;
+        let mut both = a.clone();
+        both.positions.extend(&b.positions);
+        both.faces
+            .extend(b.faces.iter().map(|f| f.map(|v| v + offset)));
+        let c = cluster(&both, 400, &[7]);
+        assert!(c.cell > 0.03, "cell {}", c.cell);
+        assert!(c.vertices.contains(&7));
+        for t in c.indices.chunks_exact(3) {
+            let sheet = |v: u32| v >= offset;
+            assert!(
+                sheet(t[0]) == sheet(t[1]) && sheet(t[1]) == sheet(t[2]),
+                "a face joins the sheets: {t:?}"
+            );
+        }
+        let count = c.vertices.len() as f64;
+        assert!((250.0..1200.0).contains(&count), "{count}");
+        assert_eq!(cluster(&both, 400, &[7]), c);
     }
 
     #[test]

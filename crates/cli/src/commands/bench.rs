@@ -36,6 +36,7 @@ use std::time::Instant;
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Examples:\n  \
     bodymark bench --threads 1\n  \
+    bodymark bench --scan-sizes 1000000,4000000 --scan-base body.ply\n  \
     bodymark bench --mesh body.ply --json > bench.json\n  \
     bodymark bench --threads 1 --json --write-meshes bench-meshes > bench.json")]
 pub struct Args {
@@ -67,6 +68,22 @@ pub struct Args {
     /// Write every timed mesh as DIR/NAME.obj (for the peer script); refuses existing files.
     #[arg(long, value_name = "DIR")]
     pub write_meshes: Option<PathBuf>,
+    /// Time whole scans instead of the primitives: make a scan of about each of these vertex
+    /// counts (comma-separated, e.g. 1000000,4000000) from --scan-base, write it as binary
+    /// PLY, and run `bodymark detect` on it in a child process, reporting its wall-clock
+    /// time, peak resident memory and per-stage timings (`bench/scan.sh` runs the peers
+    /// beside it).
+    #[arg(long, value_name = "N,N", value_delimiter = ',')]
+    pub scan_sizes: Vec<usize>,
+    /// The surface the scans are made from (default: the bumpy benchmark sphere, which is not
+    /// a body, so detect's later stages are not representative; give a body, e.g. from
+    /// `bodymark synth`).
+    #[arg(long, value_name = "FILE", requires = "scan_sizes")]
+    pub scan_base: Option<PathBuf>,
+    /// Keep the scans and detect's outputs in DIR (default: a temporary directory, removed
+    /// at the end); refuses existing scan files.
+    #[arg(long, value_name = "DIR", requires = "scan_sizes")]
+    pub scan_dir: Option<PathBuf>,
 }
 
 /// One mesh's results.
@@ -337,7 +354,7 @@ fn bench_mesh(
 }
 
 /// Seconds since the epoch as `YYYY-MM-DD HH:MM`.
-fn utc_now() -> String {
+pub(crate) fn utc_now() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())
@@ -362,6 +379,9 @@ fn utc_now() -> String {
 
 /// Run `bodymark bench`.
 pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
+    if !args.scan_sizes.is_empty() {
+        return run_scans(&args, g);
+    }
     let mut meshes: Vec<(String, Mesh)> = Vec::new();
     for target in [2048usize, 7000] {
         if args.max_vertices.is_some_and(|m| target > m) {
@@ -442,6 +462,319 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
             }
         }
         println!();
+    }
+    Ok(())
+}
+
+/// One scan's results (`bench --scan-sizes`).
+#[derive(Serialize, Debug)]
+struct ScanReport {
+    /// Vertex count asked for.
+    requested: usize,
+    vertices: usize,
+    faces: usize,
+    /// The binary PLY file (float positions) and its size.
+    file: String,
+    bytes: u64,
+    /// Seconds to make the scan (not part of the timing).
+    make_s: f64,
+    /// Wall-clock seconds of the whole `bodymark detect` process.
+    wall_s: f64,
+    /// Peak resident memory of the `detect` process, MiB (`None`: not measurable here).
+    peak_rss_mib: Option<f64>,
+    /// How the peak was measured (`/usr/bin/time` or `/proc polling`).
+    rss_source: String,
+    /// detect's own per-stage timings (`timings_s` of its output), seconds.
+    stages: BTreeMap<String, f64>,
+    /// Landmarks detect returned.
+    landmarks: usize,
+    /// detect's error, when it failed.
+    error: Option<String>,
+}
+
+/// The `--scan-sizes` report.
+#[derive(Serialize, Debug)]
+struct ScanBench {
+    tool: String,
+    date_utc: String,
+    machine: Machine,
+    /// `--threads` passed to detect (`None`: all cores).
+    threads: Option<usize>,
+    base: String,
+    load: String,
+    scans: Vec<ScanReport>,
+}
+
+/// A scan of about `n` vertices made from `base`: simplified to `n / 4^k` vertices (10k–40k)
+/// and midpoint-subdivided `k` times, then every vertex moved by Gaussian noise of 5% of the
+/// mean edge length per axis (so the subdivided faces are not exactly flat, as on a real
+/// scan). Deterministic.
+fn make_scan(base: &Mesh, n: usize) -> anyhow::Result<Mesh> {
+    use bodymark_mesh::simplify::{simplify, SimplifyOptions};
+    use bodymark_mesh::subdivide::{subdivide, subdivide_to};
+    let mut levels = 0u32;
+    while n / 4usize.pow(levels + 1) >= 10_000 {
+        levels += 1;
+    }
+    let coarse_n = (n / 4usize.pow(levels)).max(100);
+    let fine = if base.vertex_count() < coarse_n {
+        subdivide_to(base, coarse_n)?.mesh
+    } else {
+        base.clone()
+    };
+    let coarse = if fine.vertex_count() > coarse_n {
+        simplify(&fine, coarse_n, &SimplifyOptions::default())?.mesh
+    } else {
+        fine
+    };
+    let mut m = subdivide(&coarse, levels)?.mesh;
+    let sigma = 0.05 * m.mean_edge_length();
+    // SplitMix64 and Box–Muller: deterministic Gaussian noise.
+    let mut state = 0x5ca1_ab1e_u64;
+    let mut uniform = || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for p in &mut m.positions {
+        let mut g = [0.0; 3];
+        for x in &mut g {
+            let (u1, u2) = (uniform().max(1e-300), uniform());
+            *x = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+        }
+        *p += DVec3::from_array(g) * sigma;
+    }
+    m.normals = None;
+    m.colors = None;
+    m.labels = None;
+    Ok(m)
+}
+
+/// Peak resident memory of a child, by polling `/proc/PID/status` (`VmHWM`) until it ends;
+/// returns its exit status and the peak in KiB.
+fn wait_polling(mut child: std::process::Child) -> anyhow::Result<(std::process::ExitStatus, u64)> {
+    let path = format!("/proc/{}/status", child.id());
+    let mut peak = 0u64;
+    loop {
+        if let Ok(text) = std::fs::read_to_string(&path) {
+            if let Some(kb) = text
+                .lines()
+                .find_map(|l| l.strip_prefix("VmHWM:"))
+                .and_then(|v| v.split_whitespace().next()?.parse::<u64>().ok())
+            {
+                peak = peak.max(kb);
+            }
+        }
+        if let Some(status) = child.try_wait()? {
+            return Ok((status, peak));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+}
+
+/// `bodymark bench --scan-sizes`: make each scan, then time `bodymark detect` on it in a
+/// child process.
+fn run_scans(args: &Args, g: &Global) -> anyhow::Result<()> {
+    use std::process::{Command, Stdio};
+    let (base, base_name) = match &args.scan_base {
+        Some(p) => (read_mesh(p)?, p.display().to_string()),
+        None => (
+            shapes::bumpy_sphere(usize::MAX).context("cannot make the bumpy sphere")?,
+            "bumpy sphere (not a body)".to_string(),
+        ),
+    };
+    let (dir, temporary) = match &args.scan_dir {
+        Some(d) => (d.clone(), false),
+        None => (
+            std::env::temp_dir().join(format!("bodymark-scan-bench.{}", std::process::id())),
+            true,
+        ),
+    };
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("cannot create the directory {}", dir.display()))?;
+    let exe = std::env::current_exe().context("cannot find the bodymark executable")?;
+    let time = std::path::Path::new("/usr/bin/time");
+    let load = std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_default();
+    let mut scans = Vec::new();
+    let result = (|| -> anyhow::Result<()> {
+        for &n in &args.scan_sizes {
+            if n < 1000 {
+                bail!("--scan-sizes {n}: a scan needs at least 1000 vertices");
+            }
+            let ply = dir.join(format!("scan-{n}.ply"));
+            if ply.exists() {
+                bail!(
+                    "{} exists; remove it or choose another --scan-dir",
+                    ply.display()
+                );
+            }
+            if !g.quiet && !args.json {
+                eprintln!("making a scan of about {n} vertices…");
+            }
+            let t = Instant::now();
+            let scan = make_scan(&base, n)?;
+            let extras = io::PlyExtras {
+                double_precision: false,
+                normals: false,
+                ..Default::default()
+            };
+            io::write_ply(&ply, &scan, &extras)
+                .with_context(|| format!("cannot write {}", ply.display()))?;
+            let make_s = t.elapsed().as_secs_f64();
+            let (vertices, faces) = (scan.vertex_count(), scan.face_count());
+            drop(scan);
+            let out = dir.join(format!("scan-{n}.landmarks.json"));
+            let timing = dir.join(format!("scan-{n}.time.txt"));
+            let mut cmd = if time.exists() {
+                let mut c = Command::new(time);
+                c.arg("-f").arg("%e %M").arg("-o").arg(&timing).arg(&exe);
+                c
+            } else {
+                Command::new(&exe)
+            };
+            if let Some(t) = g.threads {
+                cmd.arg("--threads").arg(t.to_string());
+            }
+            cmd.arg("-q")
+                .arg("detect")
+                .arg(&ply)
+                .arg("-o")
+                .arg(&out)
+                .arg("--force")
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped());
+            if !g.quiet && !args.json {
+                eprintln!("timing bodymark detect on {} …", ply.display());
+            }
+            let t = Instant::now();
+            let child = cmd
+                .spawn()
+                .with_context(|| format!("cannot run {}", exe.display()))?;
+            let (status, peak_kib, wall, err_text) = if time.exists() {
+                let o = child.wait_with_output()?;
+                let wall = t.elapsed().as_secs_f64();
+                let text = std::fs::read_to_string(&timing).unwrap_or_default();
+                let last = text.lines().last().unwrap_or_default().to_string();
+                let mut f = last.split_whitespace();
+                let wall = f.next().and_then(|x| x.parse().ok()).unwrap_or(wall);
+                let kib = f.next().and_then(|x| x.parse().ok()).unwrap_or(0u64);
+                (
+                    o.status,
+                    kib,
+                    wall,
+                    String::from_utf8_lossy(&o.stderr).into_owned(),
+                )
+            } else {
+                let (status, kib) = wait_polling(child)?;
+                (status, kib, t.elapsed().as_secs_f64(), String::new())
+            };
+            let mut stages = BTreeMap::new();
+            let mut landmarks = 0;
+            let error = if status.success() {
+                let v: serde_json::Value = serde_json::from_slice(
+                    &std::fs::read(&out)
+                        .with_context(|| format!("cannot read {}", out.display()))?,
+                )
+                .with_context(|| format!("{} is not JSON", out.display()))?;
+                if let Some(t) = v.get("timings_s").and_then(|t| t.as_object()) {
+                    for (k, s) in t {
+                        if let Some(s) = s.as_f64() {
+                            stages.insert(k.clone(), s);
+                        }
+                    }
+                }
+                landmarks = v
+                    .get("landmarks")
+                    .and_then(|l| l.as_array())
+                    .map_or(0, |l| l.len());
+                None
+            } else {
+                Some(format!(
+                    "detect exited with {status}: {}",
+                    err_text.lines().last().unwrap_or_default()
+                ))
+            };
+            scans.push(ScanReport {
+                requested: n,
+                vertices,
+                faces,
+                file: ply.display().to_string(),
+                bytes: std::fs::metadata(&ply).map(|m| m.len()).unwrap_or(0),
+                make_s,
+                wall_s: wall,
+                peak_rss_mib: (peak_kib > 0).then(|| peak_kib as f64 / 1024.0),
+                rss_source: if time.exists() {
+                    "/usr/bin/time".into()
+                } else {
+                    "/proc polling".into()
+                },
+                stages,
+                landmarks,
+                error,
+            });
+            if temporary {
+                let _ = std::fs::remove_file(&ply);
+                let _ = std::fs::remove_file(&out);
+                let _ = std::fs::remove_file(&timing);
+            }
+        }
+        Ok(())
+    })();
+    if temporary {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    result?;
+    let report = ScanBench {
+        tool: format!("bodymark {}", env!("CARGO_PKG_VERSION")),
+        date_utc: utc_now(),
+        machine: Machine::current(),
+        threads: g.threads,
+        base: base_name,
+        load,
+        scans,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    println!(
+        "bodymark bench --scan-sizes, {} UTC, {}, load {}; scans from {}; detect with {} threads",
+        report.date_utc,
+        report.machine.cpu,
+        report.load,
+        report.base,
+        report
+            .threads
+            .map_or_else(|| "all".to_string(), |t| t.to_string())
+    );
+    println!(
+        "{:>9} {:>9} {:>8} {:>8} {:>9}  stages (s)",
+        "vertices", "faces", "MB", "wall s", "peak MiB"
+    );
+    for s in &report.scans {
+        let stages: Vec<String> = s
+            .stages
+            .iter()
+            .map(|(k, v)| format!("{k} {v:.2}"))
+            .collect();
+        println!(
+            "{:>9} {:>9} {:>8.1} {:>8.2} {:>9}  {}{}",
+            s.vertices,
+            s.faces,
+            s.bytes as f64 / 1e6,
+            s.wall_s,
+            s.peak_rss_mib
+                .map_or_else(|| "-".to_string(), |m| format!("{m:.0}")),
+            stages.join(", "),
+            s.error
+                .as_ref()
+                .map(|e| format!("  FAILED: {e}"))
+                .unwrap_or_default()
+        );
     }
     Ok(())
 }

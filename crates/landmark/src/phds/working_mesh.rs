@@ -4,7 +4,7 @@
 use crate::{Error, Result};
 use bodymark_mesh::bvh::Bvh;
 use bodymark_mesh::repair::{repair, RepairOptions};
-use bodymark_mesh::simplify::{simplify, SimplifyOptions};
+use bodymark_mesh::simplify::{self, simplify, SimplifyOptions};
 use bodymark_mesh::subdivide::subdivide_to;
 use bodymark_mesh::{DVec3, Mesh, SurfacePoint};
 
@@ -44,11 +44,14 @@ impl WorkingMesh {
                 input.face_count()
             )));
         }
-        let bare = Mesh {
-            positions: input.positions.clone(),
-            faces: input.faces.clone(),
-            ..Default::default()
-        };
+        // A huge scan is first reduced in linear time (vertex clustering to ~100k vertices),
+        // so that the repair below works on that instead of millions of vertices.
+        let bare = simplify::first_stage(input, target, &SimplifyOptions::default())
+            .unwrap_or_else(|| Mesh {
+                positions: input.positions.clone(),
+                faces: input.faces.clone(),
+                ..Default::default()
+            });
         let total = bare.area();
         if !(total > 0.0) {
             return Err(Error::Input("the mesh has no surface area".into()));

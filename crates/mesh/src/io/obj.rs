@@ -7,7 +7,9 @@
 //! and ignored (counted in [`ReadInfo::skipped`]).
 
 use super::builder::Builder;
-use super::text::{at_line, finite_f64, parse_error, parse_i64, show, tokens, Lines};
+use super::text::{
+    at_line, binary_byte, finite_f64, line_column, parse_error, parse_i64, show, tokens, Lines,
+};
 use super::{Encoding, Format, ReadInfo};
 use crate::{DVec3, Mesh, Result};
 use std::collections::BTreeMap;
@@ -27,8 +29,29 @@ fn resolve(raw: i64, count: usize) -> Option<i64> {
     }
 }
 
+/// An error for data that is not OBJ text: binary bytes near the start.
+fn not_text(data: &[u8]) -> Option<crate::Error> {
+    let head = &data[..data.len().min(4096)];
+    let (at, byte) = binary_byte(head)?;
+    let (line, col) = line_column(head, at);
+    Some(parse_error(
+        format!("line {line}"),
+        format!(
+            "not an OBJ file: byte 0x{byte:02x} at column {col} is binary data, and OBJ is a \
+             text format (is this a binary PLY or STL, or a compressed file, with the wrong \
+             extension?)"
+        ),
+    ))
+}
+
 pub(crate) fn read(data: &[u8]) -> Result<(Mesh, ReadInfo)> {
+    let data = data.strip_prefix(b"\xef\xbb\xbf").unwrap_or(data);
+    if let Some(e) = not_text(data) {
+        return Err(e);
+    }
     let mut info = ReadInfo::new(Format::Obj, Encoding::Ascii);
+    // The first line whose keyword is not OBJ, for the message when nothing OBJ is found.
+    let mut first_unknown: Option<(usize, String)> = None;
     let mut b = Builder::default();
     let mut colors: Vec<[f64; 3]> = Vec::new();
     let mut colored_vertices = 0usize;
@@ -159,7 +182,23 @@ pub(crate) fn read(data: &[u8]) -> Result<(Mesh, ReadInfo)> {
             }
             _ if key.starts_with(b"#") => {}
             b"g" | b"o" | b"s" | b"usemtl" | b"mtllib" => {}
-            other => *ignored.entry(show(other)).or_default() += 1,
+            other => {
+                if first_unknown.is_none() {
+                    first_unknown = Some((line_no, show(other)));
+                }
+                *ignored.entry(show(other)).or_default() += 1
+            }
+        }
+    }
+    if b.positions.is_empty() && b.polygons == 0 {
+        if let Some((line, key)) = first_unknown {
+            return Err(parse_error(
+                at_line(line),
+                format!(
+                    "not an OBJ file: it has no 'v' or 'f' lines, and line {line} starts with \
+                     '{key}', which is not an OBJ keyword (is the file in another format?)"
+                ),
+            ));
         }
     }
 

@@ -9,7 +9,8 @@
 
 use super::builder::Builder;
 use super::text::{
-    at_line, finite_f64, parse_count, parse_error, parse_f64, parse_i64, show, tokens, Lines,
+    at_line, binary_byte, finite_f64, parse_count, parse_error, parse_f64, parse_i64, show, tokens,
+    Lines,
 };
 use super::{Encoding, Format, ReadInfo};
 use crate::{DVec3, Mesh, Result};
@@ -41,6 +42,19 @@ pub(crate) fn read(data: &[u8]) -> Result<(Mesh, ReadInfo)> {
                 "the file ends before the vertex and face counts (empty or not an OFF file)",
             ));
         };
+        if let Some((col, byte)) = binary_byte(line) {
+            let binary_off = first && tokens(line).nth(1) == Some(b"BINARY");
+            if !binary_off {
+                return Err(parse_error(
+                    at_line(n),
+                    format!(
+                        "not an OFF file: byte 0x{byte:02x} at column {} of the header is binary \
+                         data (OFF is a text format; is the file in another format?)",
+                        col + 1
+                    ),
+                ));
+            }
+        }
         for (k, tok) in tokens(line).enumerate() {
             if first && k == 0 && tok.ends_with(b"OFF") {
                 let prefix = &tok[..tok.len() - 3];

@@ -401,6 +401,10 @@ pub(crate) fn read(data: &[u8], want_extras: bool) -> Result<(Mesh, ReadInfo, Ex
         .find(|e| e.name == "vertex")
         .map(|e| e.count)
         .ok_or_else(|| parse_error("header", "the file has no 'vertex' element"))?;
+    let explain = |e: Error| match overclaim(&header, body) {
+        Some(message) => parse_error("header", message),
+        None => e,
+    };
     match header.encoding {
         Encoding::Ascii => {
             let mut src = Ascii {
@@ -413,7 +417,7 @@ pub(crate) fn read(data: &[u8], want_extras: bool) -> Result<(Mesh, ReadInfo, Ex
                 .iter()
                 .filter(|&&b| b == b'\n')
                 .count();
-            read_body(&header, &mut src, vertex_count, want_extras, &mut info)
+            read_body(&header, &mut src, vertex_count, want_extras, &mut info).map_err(explain)
         }
         Encoding::BinaryLittleEndian | Encoding::BinaryBigEndian => {
             let mut src = Binary {
@@ -421,7 +425,8 @@ pub(crate) fn read(data: &[u8], want_extras: bool) -> Result<(Mesh, ReadInfo, Ex
                 pos: 0,
                 big: header.encoding == Encoding::BinaryBigEndian,
             };
-            let r = read_body(&header, &mut src, vertex_count, want_extras, &mut info)?;
+            let r = read_body(&header, &mut src, vertex_count, want_extras, &mut info)
+                .map_err(explain)?;
             if src.pos < body.len() {
                 info.skipped.push(format!(
                     "{} trailing byte(s) after the last element",
@@ -432,6 +437,77 @@ pub(crate) fn read(data: &[u8], want_extras: bool) -> Result<(Mesh, ReadInfo, Ex
         }
     }
     .map(|(mesh, extras)| (mesh, info, extras))
+}
+
+/// When the data is too short for the header's element counts (a truncated file, or a
+/// header that over-claims), a message saying so with the counts, else `None`.
+///
+/// Binary: each element needs its fixed-size properties, each list its count, and a
+/// `vertex_indices` list at least three indices. ASCII: each element needs a non-blank line.
+fn overclaim(header: &Header, body: &[u8]) -> Option<String> {
+    let counts = header
+        .elements
+        .iter()
+        .map(|e| format!("{} {}", e.count, e.name))
+        .collect::<Vec<_>>()
+        .join(" and ");
+    let vertex = header.elements.iter().find(|e| e.name == "vertex")?;
+    let fixed = |e: &Element| e.props.iter().all(|p| matches!(p.kind, Kind::Scalar(_)));
+    if header.encoding == Encoding::Ascii {
+        let lines = body
+            .split(|&b| b == b'\n')
+            .filter(|l| !l.trim_ascii().is_empty())
+            .count();
+        let need: usize = header.elements.iter().map(|e| e.count).sum();
+        if lines >= need {
+            return None;
+        }
+        let there = vertex.count.saturating_sub(need - lines);
+        return Some(format!(
+            "the header claims {counts} elements ({need} lines of data), but the file has only \
+             {lines} data lines: it is truncated, or the header over-claims (it would hold about \
+             {there} vertices); re-export or re-download it"
+        ));
+    }
+    let min_size = |e: &Element| -> usize {
+        e.props
+            .iter()
+            .map(|p| match p.kind {
+                Kind::Scalar(t) => t.size(),
+                Kind::List { count, item } => {
+                    let corners = if p.name == "vertex_indices" || p.name == "vertex_index" {
+                        3
+                    } else {
+                        0
+                    };
+                    count.size() + corners * item.size()
+                }
+            })
+            .sum()
+    };
+    let need = header.elements.iter().fold(0usize, |acc, e| {
+        acc.saturating_add(e.count.saturating_mul(min_size(e)))
+    });
+    if body.len() >= need {
+        return None;
+    }
+    let mut message = format!(
+        "the header claims {counts} elements, which take at least {need} bytes, but the file \
+         has only {} bytes after the header: it is truncated, or the header over-claims",
+        body.len()
+    );
+    let vsize = min_size(vertex);
+    if fixed(vertex) && vsize > 0 {
+        let short = need - body.len();
+        let there = vertex.count.saturating_sub(short.div_ceil(vsize));
+        let _ = write!(
+            message,
+            " (if the faces are triangles, the data holds at most {there} of the {} vertices)",
+            vertex.count
+        );
+    }
+    message.push_str("; re-export or re-download it");
+    Some(message)
 }
 
 fn read_body<S: Source>(

@@ -400,10 +400,10 @@ fn broken_files_give_documented_errors() {
         ("neg.obj", Format::Obj, b"v 0 0 0\nf -1 -2 -3\n".to_vec(), "does not exist"),
         ("past.off", Format::Off, b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n".to_vec(), "face 0"),
         ("past.ply", Format::Ply, b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 9\n".to_vec(), "face 0: refers to vertex 9, but the file has only 3 vertices"),
-        ("trunc.ply", Format::Ply, truncated_ply, "ends early"),
-        ("headeronly.ply", Format::Ply, header_only, "too short"),
+        ("trunc.ply", Format::Ply, truncated_ply, "it is truncated"),
+        ("headeronly.ply", Format::Ply, header_only, "it is truncated"),
         ("noend.ply", Format::Ply, b"ply\nformat ascii 1.0\nelement vertex 3\n".to_vec(), "end_header"),
-        ("huge.ply", Format::Ply, b"ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n".to_vec(), "too short"),
+        ("huge.ply", Format::Ply, b"ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n".to_vec(), "it is truncated"),
         ("nox.ply", Format::Ply, b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float y\nend_header\n0\n".to_vec(), "x, y, z"),
         ("trunc.stl", Format::Stl, stl[..stl.len() - 50].to_vec(), "truncated"),
         ("trunc.off", Format::Off, b"OFF\n3 1 0\n0 0 0\n1 0 0\n".to_vec(), "ends after 2 of 3 vertices"),
@@ -425,6 +425,124 @@ fn broken_files_give_documented_errors() {
             msg.contains(expect),
             "{name}: expected '{expect}' in: {msg}"
         );
+    }
+}
+
+/// Deterministic pseudo-random bytes (a 64-bit LCG's high bytes).
+fn garbage(len: usize, seed: u64) -> Vec<u8> {
+    let mut x = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+    (0..len)
+        .map(|_| {
+            x = x
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (x >> 56) as u8
+        })
+        .collect()
+}
+
+/// A message fit for a terminal: no control characters, no replacement characters.
+fn printable(msg: &str) -> bool {
+    msg.chars().all(|c| !c.is_control() && c != '\u{fffd}')
+}
+
+#[test]
+fn random_bytes_named_obj_are_not_an_obj_file() {
+    // The old reader ignored every unknown line and then said "0 vertices … point clouds are
+    // not supported".
+    for seed in 0..20 {
+        let data = garbage(5000, seed);
+        let msg = read_bytes(&data, Format::Obj, p("noise.obj"))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("noise.obj"), "{msg}");
+        assert!(msg.contains("not an OBJ file"), "{msg}");
+        assert!(!msg.contains("point cloud"), "{msg}");
+        assert!(printable(&msg), "{msg:?}");
+    }
+    // Text that is not OBJ says which line is not OBJ.
+    let msg = read_bytes(b"hello world\nthis is a note\n", Format::Obj, p("note.obj"))
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("line 1") && msg.contains("'hello'"), "{msg}");
+    // A UTF-8 byte-order mark and Latin-1 group names are still OBJ.
+    let bom = b"\xef\xbb\xbfv 0 0 0\nv 1 0 0\nv 0 1 0\ng K\xf6rper\nf 1 2 3\n";
+    let (m, _) = read_bytes(bom, Format::Obj, p("bom.obj")).unwrap();
+    assert_eq!(m.face_count(), 1);
+}
+
+#[test]
+fn random_bytes_named_off_are_not_echoed() {
+    // The old reader put the file's bytes into the message as they were (lossy UTF-8).
+    for seed in 0..20 {
+        let data = garbage(5000, 100 + seed);
+        let msg = read_bytes(&data, Format::Off, p("noise.off"))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("noise.off"), "{msg}");
+        assert!(printable(&msg), "{msg:?}");
+        assert!(msg.len() < 400, "{msg}");
+        // Binary garbage after a valid header: the vertex line's bytes are escaped.
+        let mut data = b"OFF\n3 1 0\n".to_vec();
+        data.extend(garbage(300, 200 + seed).iter().filter(|&&b| b != b'#'));
+        let msg = read_bytes(&data, Format::Off, p("noise.off"))
+            .unwrap_err()
+            .to_string();
+        assert!(printable(&msg), "{msg:?}");
+    }
+}
+
+/// `bytes` (a PLY file) with its `element vertex N` line replaced.
+fn with_vertex_count(bytes: &[u8], from: usize, to: usize) -> Vec<u8> {
+    let old = format!("element vertex {from}\n");
+    let new = format!("element vertex {to}\n");
+    let at = bytes
+        .windows(old.len())
+        .position(|w| w == old.as_bytes())
+        .unwrap();
+    [&bytes[..at], new.as_bytes(), &bytes[at + old.len()..]].concat()
+}
+
+#[test]
+fn ply_header_over_claiming_vertices_says_so() {
+    // The old reader read face bytes as vertices and then reported a face referring to a
+    // garbage vertex index (e.g. -687865845) or the file ending inside a face.
+    let m = shapes::icosphere(1.0, 1); // 42 vertices, 80 faces
+    for encoding in [
+        Encoding::BinaryLittleEndian,
+        Encoding::BinaryBigEndian,
+        Encoding::Ascii,
+    ] {
+        for double_precision in [true, false] {
+            let extras = PlyExtras {
+                encoding,
+                double_precision,
+                ..Default::default()
+            };
+            let good = encode_ply(&m, &extras).unwrap();
+            for claim in [43, 52, 1000] {
+                let bad = with_vertex_count(&good, 42, claim);
+                let msg = read_bytes(&bad, Format::Ply, p("over.ply"))
+                    .unwrap_err()
+                    .to_string();
+                assert!(msg.contains("over.ply"), "{msg}");
+                assert!(
+                    msg.contains(&format!("claims {claim} vertex and 80 face elements")),
+                    "{encoding:?} {claim}: {msg}"
+                );
+                assert!(
+                    msg.contains("truncated") && msg.contains("over-claims"),
+                    "{msg}"
+                );
+                assert!(!msg.contains("refers to vertex"), "{msg}");
+                let there = if encoding == Encoding::Ascii {
+                    "about 42 vertices".to_string()
+                } else {
+                    format!("at most 42 of the {claim} vertices")
+                };
+                assert!(msg.contains(&there), "{encoding:?} {claim}: {msg}");
+            }
+        }
     }
 }
 

@@ -67,14 +67,38 @@ pub(crate) fn tokens(line: &[u8]) -> impl Iterator<Item = &[u8]> {
         .filter(|t| !t.is_empty())
 }
 
-/// A token as text for messages (lossy, shortened).
+/// A token as text for messages: printable ASCII as is, every other byte as `\xNN` (so
+/// binary garbage never reaches a terminal raw), shortened to 40 bytes of input.
 pub(crate) fn show(tok: &[u8]) -> String {
-    let s = String::from_utf8_lossy(tok);
-    if s.chars().count() > 40 {
-        format!("{}…", s.chars().take(40).collect::<String>())
-    } else {
-        s.into_owned()
+    let mut s = String::new();
+    for &b in tok.iter().take(40) {
+        if (0x20..0x7f).contains(&b) {
+            s.push(b as char);
+        } else {
+            s.push_str(&format!("\\x{b:02x}"));
+        }
     }
+    if tok.len() > 40 {
+        s.push('…');
+    }
+    s
+}
+
+/// The first byte of `data` that no text file holds — a control character other than tab,
+/// CR, LF, vertical tab and form feed — as `(offset, byte)`. (Bytes above 0x7f are allowed:
+/// Latin-1 comments and group names are common in real OBJ files.)
+pub(crate) fn binary_byte(data: &[u8]) -> Option<(usize, u8)> {
+    data.iter()
+        .position(|&b| (b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r' | 0x0b | 0x0c)) || b == 0x7f)
+        .map(|at| (at, data[at]))
+}
+
+/// The line and column (both 1-based) of byte `offset` of `data`.
+pub(crate) fn line_column(data: &[u8], offset: usize) -> (usize, usize) {
+    let before = &data[..offset.min(data.len())];
+    let line = 1 + before.iter().filter(|&&b| b == b'\n').count();
+    let col = 1 + before.iter().rev().take_while(|&&b| b != b'\n').count();
+    (line, col)
 }
 
 /// Parse a decimal floating-point number (accepts what Rust's `f64::from_str` accepts,
@@ -169,5 +193,25 @@ mod tests {
         let e = finite_f64(b"inf", "x", || "line 3".into()).unwrap_err();
         assert!(e.to_string().contains("line 3"), "{e}");
         assert!(parse_count(b"-1", "count", || "line 1".into()).is_err());
+    }
+
+    #[test]
+    fn show_escapes_binary_bytes() {
+        // The old `show` passed control bytes and lossy UTF-8 straight into messages.
+        let s = show(b"OF\x00\x1b[2J\xff");
+        assert_eq!(s, "OF\\x00\\x1b[2J\\xff");
+        assert!(s.chars().all(|c| c.is_ascii_graphic()));
+        assert!(show(&[b'a'; 50]).ends_with('…'));
+    }
+
+    #[test]
+    fn binary_bytes_are_found() {
+        assert_eq!(binary_byte(b"v 1 2 3\r\n\tf 1 2 3\n"), None);
+        assert_eq!(binary_byte("# café\n".as_bytes()), None);
+        assert_eq!(binary_byte(b"v 1\n\x00x"), Some((4, 0)));
+        assert_eq!(binary_byte(b"g K\xf6rper\n"), None);
+        assert_eq!(binary_byte(b"ab\x7fcd"), Some((2, 0x7f)));
+        assert_eq!(line_column(b"ab\ncd\nef", 7), (3, 1));
+        assert_eq!(line_column(b"ab\ncd", 4), (2, 2));
     }
 }
