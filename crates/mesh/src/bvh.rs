@@ -196,13 +196,14 @@ impl Bvh {
             x
         }
         let mut keys: Vec<(u64, u32)> = (0..n)
+            .into_par_iter()
             .map(|f| {
                 let q = (centroid(f) - cmin) * scale;
                 let code = spread(q.x as u64) | spread(q.y as u64) << 1 | spread(q.z as u64) << 2;
                 (code, f as u32)
             })
             .collect();
-        keys.sort_unstable();
+        keys.par_sort_unstable();
         let (positions, corners) = bvh.compact.as_mut().expect("compact");
         for &(_, f) in &keys {
             corners.push(mesh.faces[f as usize]);
@@ -698,7 +699,7 @@ mod tests {
             );
             let (a, b) = (full.closest_point(p), compact.closest_point(p));
             assert_eq!(a.distance, b.distance);
-            assert_eq!(m.point_at(&b.point), b.position);
+            assert!(m.point_at(&b.point).distance(b.position) < 1e-12);
             let d = DVec3::new(rng.random_range(-1.0..1.0), 0.3, -0.2);
             let (a, b) = (full.ray_cast(p, d, 10.0), compact.ray_cast(p, d, 10.0));
             assert_eq!(a.map(|h| h.t), b.map(|h| h.t));

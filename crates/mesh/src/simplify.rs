@@ -608,7 +608,10 @@ fn cluster_pass(mesh: &Mesh, bb: &Aabb, cell: f64, locked: &[bool]) -> Clustered
         let k = |x: f64| (x.max(0.0) as u64).min(AXIS);
         k(q.x) | (k(q.y) << 21) | (k(q.z) << 42)
     };
-    let keys: Vec<u64> = mesh.positions.iter().map(|&p| key(p)).collect();
+    let keys: Vec<u64> = {
+        use rayon::prelude::*;
+        mesh.positions.par_iter().map(|&p| key(p)).collect()
+    };
     // Union–find over the edges inside a cell; the root is the lowest vertex of its set.
     let mut parent: Vec<u32> = (0..n as u32).collect();
     fn find(parent: &mut [u32], mut v: u32) -> u32 {
@@ -658,22 +661,22 @@ fn cluster_pass(mesh: &Mesh, bb: &Aabb, cell: f64, locked: &[bool]) -> Clustered
     let means: Vec<DVec3> = sums.iter().map(|(s, k)| *s / f64::from(*k)).collect();
     drop(sums);
     let mut rep = vec![(u32::MAX, f64::INFINITY); means.len()];
-    for v in 0..n {
-        if cid[v] == u32::MAX {
+    for (v, (&c, p)) in cid.iter().zip(&mesh.positions).enumerate() {
+        if c == u32::MAX {
             continue;
         }
-        let c = cid[v] as usize;
-        let d = mesh.positions[v].distance_squared(means[c]);
+        let c = c as usize;
+        let d = p.distance_squared(means[c]);
         if d < rep[c].1 {
             rep[c] = (v as u32, d);
         }
     }
     let vertices: Vec<u32> = rep.iter().map(|r| r.0).collect();
     let mut max_shift = 0.0f64;
-    for v in 0..n {
-        if cid[v] != u32::MAX {
-            let r = vertices[cid[v] as usize] as usize;
-            max_shift = max_shift.max(mesh.positions[v].distance(mesh.positions[r]));
+    for (&c, p) in cid.iter().zip(&mesh.positions) {
+        if c != u32::MAX {
+            let r = vertices[c as usize] as usize;
+            max_shift = max_shift.max(p.distance(mesh.positions[r]));
         }
     }
     let mut seen: FxHashSet<[u32; 3]> = FxHashSet::default();

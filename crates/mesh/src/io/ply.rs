@@ -234,6 +234,11 @@ trait Source {
     fn int(&mut self, ty: Scalar, what: &dyn Fn() -> String) -> Result<i64>;
     /// Bytes not read yet (an upper bound on how many more elements can follow).
     fn remaining(&self) -> usize;
+    /// Binary sources: the data, the read position and whether it is big endian (for fast
+    /// paths over fixed layouts).
+    fn raw(&mut self) -> Option<(&[u8], &mut usize, bool)> {
+        None
+    }
 }
 
 struct Binary<'a> {
@@ -305,6 +310,58 @@ impl Source for Binary<'_> {
     fn remaining(&self) -> usize {
         self.data.len().saturating_sub(self.pos)
     }
+    fn raw(&mut self) -> Option<(&[u8], &mut usize, bool)> {
+        Some((self.data, &mut self.pos, self.big))
+    }
+}
+
+/// Fast path for binary faces stored as `list uchar int|uint vertex_indices` and nothing
+/// else: reads the leading run of triangles directly and returns how many faces it read
+/// (the general loop takes over at the first face that is not a valid triangle).
+fn read_binary_triangles<S: Source>(
+    el: &Element,
+    src: &mut S,
+    b: &mut Builder,
+    vertex_count: usize,
+) -> usize {
+    let [Property {
+        kind: Kind::List { count, item },
+        ..
+    }] = el.props.as_slice()
+    else {
+        return 0;
+    };
+    if !matches!(count, Scalar::U8 | Scalar::I8) || !matches!(item, Scalar::I32 | Scalar::U32) {
+        return 0;
+    }
+    let Some((data, pos, big)) = src.raw() else {
+        return 0;
+    };
+    let word = |at: usize| {
+        let w: [u8; 4] = data[at..at + 4].try_into().expect("4 bytes");
+        if big {
+            u32::from_be_bytes(w)
+        } else {
+            u32::from_le_bytes(w)
+        }
+    };
+    // Both int and uint indices are valid only below the vertex count (< 2^31 for int).
+    let limit = vertex_count.min(u32::MAX as usize) as u64;
+    let mut done = 0;
+    while done < el.count {
+        let at = *pos;
+        if at + 13 > data.len() || data[at] != 3 {
+            break;
+        }
+        let t = [word(at + 1), word(at + 5), word(at + 9)];
+        if t.iter().any(|&v| u64::from(v) >= limit) {
+            break;
+        }
+        b.polygon(&t);
+        *pos = at + 13;
+        done += 1;
+    }
+    done
 }
 
 struct Ascii<'a> {
@@ -401,10 +458,11 @@ pub(crate) fn read(data: &[u8], want_extras: bool) -> Result<(Mesh, ReadInfo, Ex
         .find(|e| e.name == "vertex")
         .map(|e| e.count)
         .ok_or_else(|| parse_error("header", "the file has no 'vertex' element"))?;
-    let explain = |e: Error| match overclaim(&header, body) {
-        Some(message) => parse_error("header", message),
-        None => e,
-    };
+    // A header that claims more than the data holds would otherwise read face bytes as
+    // vertices and then fail on garbage indices, or even succeed on garbage.
+    if let Some(message) = overclaim(&header, body) {
+        return Err(parse_error("header", message));
+    }
     match header.encoding {
         Encoding::Ascii => {
             let mut src = Ascii {
@@ -417,7 +475,7 @@ pub(crate) fn read(data: &[u8], want_extras: bool) -> Result<(Mesh, ReadInfo, Ex
                 .iter()
                 .filter(|&&b| b == b'\n')
                 .count();
-            read_body(&header, &mut src, vertex_count, want_extras, &mut info).map_err(explain)
+            read_body(&header, &mut src, vertex_count, want_extras, &mut info)
         }
         Encoding::BinaryLittleEndian | Encoding::BinaryBigEndian => {
             let mut src = Binary {
@@ -425,8 +483,7 @@ pub(crate) fn read(data: &[u8], want_extras: bool) -> Result<(Mesh, ReadInfo, Ex
                 pos: 0,
                 big: header.encoding == Encoding::BinaryBigEndian,
             };
-            let r = read_body(&header, &mut src, vertex_count, want_extras, &mut info)
-                .map_err(explain)?;
+            let r = read_body(&header, &mut src, vertex_count, want_extras, &mut info)?;
             if src.pos < body.len() {
                 info.skipped.push(format!(
                     "{} trailing byte(s) after the last element",
@@ -733,8 +790,13 @@ fn read_faces<S: Source>(
         }
     }
     b.faces.reserve(el.count);
+    let fast = if strips {
+        0
+    } else {
+        read_binary_triangles(el, src, b, vertex_count)
+    };
     let mut corners: Vec<u32> = Vec::with_capacity(8);
-    for i in 0..el.count {
+    for i in fast..el.count {
         let what = || format!("{} {i}", el.name);
         for (k, p) in el.props.iter().enumerate() {
             match p.kind {

@@ -211,7 +211,7 @@ mod tests {
         assert_eq!(binary_byte(b"v 1\n\x00x"), Some((4, 0)));
         assert_eq!(binary_byte(b"g K\xf6rper\n"), None);
         assert_eq!(binary_byte(b"ab\x7fcd"), Some((2, 0x7f)));
-        assert_eq!(line_column(b"ab\ncd\nef", 7), (3, 1));
+        assert_eq!(line_column(b"ab\ncd\nef", 6), (3, 1));
         assert_eq!(line_column(b"ab\ncd", 4), (2, 2));
     }
 }
