@@ -210,7 +210,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seed: u64 = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(4242);
     let studies: Vec<String> = args
         .get(3)
-        .map(|s| s.split(',').map(str::to_string).collect())
+        .map(|s| {
+            s.split(',')
+                .filter(|x| !x.is_empty())
+                .map(str::to_string)
+                .collect()
+        })
         .unwrap_or_default();
     std::fs::create_dir_all(&out)?;
     let model = BodyModel::load(&AssetPaths::discover(None)?)?;
@@ -278,6 +283,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     write_outputs(&out, &rows, bodies, seed)?;
     Ok(())
+}
+
+/// A level for a table: `1e-6`, not `0.0000010000000000000002`.
+fn level_text(x: f64) -> String {
+    if x != 0.0 && x.abs() < 0.01 {
+        format!("{x:.0e}")
+    } else {
+        format!("{}", (x * 1e6).round() / 1e6)
+    }
 }
 
 fn quantile(v: &mut [f64], q: f64) -> f64 {
@@ -361,7 +375,7 @@ fn write_outputs(
             writeln!(
                 md,
                 "| {} | {} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1}% |",
-                f64::from_bits(k.2),
+                level_text(f64::from_bits(k.2)),
                 k.1,
                 s[0],
                 s[1],

@@ -6,7 +6,6 @@
 //! Needs the body assets (`BODYMARK_ASSETS`, set by `scripts/test.sh`); skips when they are
 //! missing.
 
-use bodymark_landmark::Landmarker;
 use bodymark_mesh::{DVec3, Mesh};
 use bodymark_synth::{AssetPaths, BodyModel, Generator, SynthOptions};
 use rand::SeedableRng;
