@@ -143,9 +143,11 @@ fn surface(mesh: &Mesh) -> Option<Surface> {
     let mut points = Vec::with_capacity(mesh.face_count());
     let (mut area, mut first) = (0.0, DVec3::ZERO);
     let mut second = DMat3::ZERO;
-    // Faces reaching out of the robust box (a spike, debris) are left out.
+    // Faces reaching far out of the robust box (a spike, debris: more than a quarter of its
+    // largest extent, the repair's "far" rule) are left out; a foot or a hand reaching past the
+    // quantiles of a thin body is not.
     let inside = robust_box(mesh, |_| true).map(|b| {
-        let eps = 1e-9 * b.diagonal();
+        let eps = 0.25 * b.extent().max_element() + 1e-9 * b.diagonal();
         move |p: DVec3| {
             p.cmpge(b.min - DVec3::splat(eps)).all() && p.cmple(b.max + DVec3::splat(eps)).all()
         }
