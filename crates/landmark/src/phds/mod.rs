@@ -615,7 +615,7 @@ impl Phds {
         let back = BackMap::new(input);
         let far = 3.0 * self.settings.labels.tau * diameter;
         let place_mode = PlaceMode::from_env();
-        let areas = placement::vertex_areas(mesh);
+        let areas = bodymark_spectral::mass::lumped_mass(mesh);
         let edge = mesh.mean_edge_length();
         let faces_of = placement::vertex_faces(mesh);
         let mut landmarks = Vec::new();

@@ -43,18 +43,6 @@ pub struct PlacementOptions {
     pub iterations: usize,
 }
 
-/// Lumped vertex areas: a third of the area of every incident face.
-pub fn vertex_areas(mesh: &Mesh) -> Vec<f64> {
-    let mut a = vec![0.0; mesh.vertex_count()];
-    for (f, face) in mesh.faces.iter().enumerate() {
-        let t = mesh.face_area(f) / 3.0;
-        for &v in face {
-            a[v as usize] += t;
-        }
-    }
-    a
-}
-
 /// Biweight kernel profile `(1 − (d/r)²)²` for `d < r`, else 0 (continuous with its first
 /// derivative at `r`).
 fn biweight(d2: f64, r2: f64) -> f64 {
@@ -103,7 +91,7 @@ impl Grid {
 }
 
 /// Place a landmark on the field `cand` (vertex, score) over the vertices `positions` with
-/// lumped areas `areas`: the heaviest mode, refined by mean shift (see the module docs).
+/// lumped areas `areas` (`bodymark_spectral::mass::lumped_mass`): the heaviest mode, refined by mean shift (see the module docs).
 /// `None` when `cand` is empty.
 pub fn place(
     positions: &[DVec3],
@@ -235,6 +223,7 @@ pub fn project_locally(
 mod tests {
     use super::*;
     use bodymark_mesh::shapes;
+    use bodymark_spectral::mass::lumped_mass;
 
     fn options(radius: f64) -> PlacementOptions {
         PlacementOptions {
@@ -262,7 +251,7 @@ mod tests {
     #[test]
     fn finds_a_smooth_peak_between_vertices() {
         let mesh = shapes::icosphere(1.0, 4);
-        let areas = vertex_areas(&mesh);
+        let areas = lumped_mass(&mesh);
         // A peak direction between vertices.
         let c = DVec3::new(0.3, 0.5, 0.81).normalize();
         let field = bump(&mesh, c, 0.15, 1.0);
@@ -282,7 +271,7 @@ mod tests {
     #[test]
     fn a_plateau_gives_its_centre_not_an_arbitrary_vertex() {
         let mesh = shapes::icosphere(1.0, 4);
-        let areas = vertex_areas(&mesh);
+        let areas = lumped_mass(&mesh);
         let c = DVec3::Z;
         // Flat top: every vertex within 0.3 of the pole scores exactly 1.
         let field: Vec<(u32, f32)> = mesh
@@ -298,7 +287,7 @@ mod tests {
     #[test]
     fn the_heavier_of_two_near_tied_peaks_wins_and_small_changes_do_not_flip_it() {
         let mesh = shapes::icosphere(1.0, 4);
-        let areas = vertex_areas(&mesh);
+        let areas = lumped_mass(&mesh);
         let a = DVec3::X;
         let b = DVec3::Y;
         // Peak a is slightly higher but narrow; peak b is broad: b carries more mass.
@@ -328,7 +317,7 @@ mod tests {
     fn empty_field_and_areas() {
         assert!(place(&[], &[], &[], &options(1.0)).is_none());
         let mesh = shapes::icosphere(1.0, 1);
-        let a = vertex_areas(&mesh);
+        let a = lumped_mass(&mesh);
         let total: f64 = a.iter().sum();
         assert!((total - mesh.area()).abs() < 1e-12);
     }
