@@ -60,8 +60,8 @@ pub const RULES: [(&str, &str); 26] = [
     ("wrist_l", "Stylion: from the wrist joint centre (wrist.L head), along the thumb-side direction (towards the thumb base finger1-1.L, perpendicular to the forearm), the first skin hit: the radial styloid."),
     ("knuckle_l", "Metacarpale III: from the third finger's MCP joint (finger3-1.L head), along the back-of-hand normal (pointing laterally in the rest A-pose, palms face medially), the first skin hit."),
     ("fingertip_l", "Dactylion: the hand skin vertex furthest along the middle finger's distal phalanx (finger3-3.L) within 1.5 cm of its axis."),
-    ("waist_l", "Natural waist, lateral: the level between 2 cm below and 14 cm above the navel (× stature / 1.7 m) where the body without the arms is narrowest (smallest half-width, 2 mm steps, ±6 mm slabs); the most lateral skin vertex within ±6 mm of that level."),
-    ("iliocristale_l", "Iliocristale: the most lateral torso (abdomen/pelvis) skin vertex within ±6 mm of the hip joint height + 0.085 × stature (the adult ratio of iliac crest to hip joint height, ANSUR II): the top of the iliac crest on the lateral midline."),
+    ("waist_l", "Natural waist, lateral: the level between 2 cm below and 4 cm above the navel (× stature / 1.7 m; ISO 8559-1: midway between the lowest rib and the iliac crest) where the torso without the arms is narrowest (smallest half-width of its cross-section, 2 mm steps); there, from the mid-sagittal plane at half the torso's depth, straight out laterally (+X), the first skin hit: the side of the waist on the lateral midline."),
+    ("iliocristale_l", "Iliocristale: at the hip joint height + 0.085 × stature (the adult ratio of iliac crest to hip joint height, ANSUR II), from the mid-sagittal plane at half the torso's depth (arms left out), straight out laterally (+X), the first skin hit: the top of the iliac crest on the lateral midline."),
     ("hip_l", "Trochanterion: the most lateral thigh/pelvis skin vertex within ±1 cm of 1.5 cm below the hip joint centre (upperleg01.L head): the greater trochanter."),
     ("knee_l", "Mid-patella: from 1.5 cm above the knee joint centre (lowerleg01.L head, along the thigh), straight forward (−Y), the first skin hit."),
     ("knee_inner_l", "Medial femoral epicondyle: the most medial (min X) thigh/shank skin vertex within ±1.5 cm of the knee joint centre's height."),
@@ -100,6 +100,22 @@ impl Anchor {
         }
     }
 }
+
+/// A half cross-section of the torso (template axes, metres).
+struct Slice {
+    /// Largest X of the cut.
+    half_width: f64,
+    /// Smallest Y (most anterior).
+    front: f64,
+    /// Largest Y (most posterior).
+    back: f64,
+}
+
+/// How far above the navel (× stature / 1.7 m) the natural waist is looked for. ISO 8559-1
+/// puts the waist midway between the lowest rib and the iliac crest, 0–4 cm above the navel
+/// on adults; the template's narrowest level overall is about 9 cm above it, under the ribs,
+/// and the SHREC'07 annotators' waist points lie a median 2.5 cm above the navel's level.
+const WAIST_ABOVE_NAVEL: f64 = 0.04;
 
 impl<'a> Ctx<'a> {
     fn new(m: &'a BodyModel) -> Ctx<'a> {
@@ -354,37 +370,21 @@ impl<'a> Ctx<'a> {
             "waist_l" => {
                 let navel = p[self.rule("navel").v[0] as usize].z;
                 let scale = self.stature / 1.7;
-                let arms = ["upper_arm_l", "forearm_l", "hand_l"];
-                let torso = self.verts(|v| p[v].x > 0.0 && !self.in_parts(v, &arms));
-                let width_at = |z: f64| {
-                    torso
-                        .iter()
-                        .filter(|&&v| (p[v].z - z).abs() < 0.006)
-                        .map(|&v| p[v].x)
-                        .fold(f64::MIN, f64::max)
-                };
                 let mut best = (f64::MAX, navel);
                 let mut z = navel - 0.02 * scale;
-                while z < navel + 0.14 * scale {
-                    let w = width_at(z);
-                    if w > 0.0 && w < best.0 {
-                        best = (w, z);
+                while z < navel + WAIST_ABOVE_NAVEL * scale {
+                    if let Some(s) = self.torso_slice(z) {
+                        if s.half_width < best.0 {
+                            best = (s.half_width, z);
+                        }
                     }
                     z += 0.002;
                 }
-                let c: Vec<usize> = torso
-                    .iter()
-                    .copied()
-                    .filter(|&v| (p[v].z - best.1).abs() < 0.006)
-                    .collect();
-                Anchor::vertex(self.argmax(&c, |v| p[v].x) as u32)
+                self.lateral_midline(best.1)
             }
             "iliocristale_l" => {
                 let z = self.head("upperleg01.L").z + 0.085 * self.stature;
-                let c = self.verts(|v| {
-                    self.in_parts(v, &["abdomen", "pelvis"]) && (p[v].z - z).abs() < 0.006
-                });
-                Anchor::vertex(self.argmax(&c, |v| p[v].x) as u32)
+                self.lateral_midline(z)
             }
             "hip_l" => {
                 let z = self.head("upperleg01.L").z - 0.015;
@@ -438,6 +438,54 @@ impl<'a> Ctx<'a> {
             }
             other => panic!("no rule for landmark {other}"),
         }
+    }
+
+    /// The left half (X > 0) of the torso's cross-section at height `z`, the arms left out:
+    /// where the plane cuts the skin triangles (not which vertices lie near it, which on the
+    /// template's 1–2 cm rows misses the side of the body and lands on its back).
+    fn torso_slice(&self, z: f64) -> Option<Slice> {
+        const ARMS: [&str; 6] = [
+            "upper_arm_l",
+            "forearm_l",
+            "hand_l",
+            "upper_arm_r",
+            "forearm_r",
+            "hand_r",
+        ];
+        let mut s = Slice {
+            half_width: f64::MIN,
+            front: f64::MAX,
+            back: f64::MIN,
+        };
+        for t in &self.m.skin.triangles {
+            let idx = t.map(|v| v as usize);
+            if idx.iter().any(|&v| self.cavity[v] || self.in_parts(v, &ARMS)) {
+                continue;
+            }
+            for k in 0..3 {
+                let (a, b) = (self.p[idx[k]], self.p[idx[(k + 1) % 3]]);
+                if (a.z - z) * (b.z - z) > 0.0 || a.z == b.z {
+                    continue;
+                }
+                let q = a + (b - a) * ((z - a.z) / (b.z - a.z));
+                if q.x <= 0.0 {
+                    continue;
+                }
+                s.half_width = s.half_width.max(q.x);
+                s.front = s.front.min(q.y);
+                s.back = s.back.max(q.y);
+            }
+        }
+        (s.half_width > 0.0).then_some(s)
+    }
+
+    /// The torso's lateral midline at height `z`: from the mid-sagittal plane at half the
+    /// torso's depth, straight out to the left (+X), the first skin hit.
+    fn lateral_midline(&self, z: f64) -> Anchor {
+        let s = self
+            .torso_slice(z)
+            .expect("the torso has a cross-section at the waist");
+        self.ray(DVec3::new(0.0, 0.5 * (s.front + s.back), z), DVec3::X)
     }
 
     /// The closest point to `q` on the faces selected by `keep`, as a barycentric anchor.
