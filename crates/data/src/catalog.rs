@@ -202,8 +202,9 @@ const PAIRS: [LandmarkDef; 36] = flat([
     pair!(
         "knee_inner_l",
         "knee_inner_r",
-        "most medial point of the knee (medial femoral epicondyle region)",
-        "Femoral medial epicondyle"
+        "centre of the back of the knee, the knee crease behind the knee cap (popliteal fossa), \
+         the inside of the knee's bend as elbow_inner is of the elbow's",
+        "Knee crease, posterior (popliteal)"
     ),
     pair!(
         "ankle_l",

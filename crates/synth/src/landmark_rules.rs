@@ -49,7 +49,7 @@ pub const RULES: [(&str, &str); 26] = [
     ("neck_front", "Suprasternale: the deepest (most posterior, max Y) anterior mid-line skin vertex between 1 cm below and 5 cm above the sternoclavicular joints (clavicle heads): the jugular notch."),
     ("neck_back", "Cervicale: the most posterior (max Y) mid-line skin vertex within ±3 cm of the height of the base of the neck (neck01 head): the C7 spinous process."),
     ("navel", "Omphalion: the deepest (max Y) anterior mid-line skin vertex between the hip joints' height + 4 cm and + 20 cm: the umbilical dimple."),
-    ("crotch", "Crotch point: the lowest (min Z) mid-line skin vertex."),
+    ("crotch", "Crotch point: from the midpoint of the hip joint centres (upperleg01 heads), straight down (−Z), the first skin hit: the lowest point of the torso between the legs, where the inseams meet under the hip joints (the lowest mid-line vertex of the A-posed template lies 7 cm further back, on the perineum; SHREC'07's hand-picked crotch points lie under the hips)."),
     ("eye_l", "Pupil point: where the line of sight through the eyeball centre (eye.L head), from in front along +Y, first meets the skin surface (the surface in the eye socket)."),
     ("ear_l", "Ear centre: of the head skin vertices at least 3 mm more lateral than the side of the skull (within 1 cm of the head's greatest half-width, between the eye and the mouth height), the one closest to their centroid."),
     ("acromion_l", "Acromion: the highest skin vertex over the shoulder joint (upperarm01.L head), 0.5–3 cm lateral of its centre and within ±2 cm of it front-to-back: the lateral edge of the acromion at the top of the shoulder."),
@@ -64,7 +64,7 @@ pub const RULES: [(&str, &str); 26] = [
     ("iliocristale_l", "Iliocristale: at the hip joint height + 0.085 × stature (the adult ratio of iliac crest to hip joint height, ANSUR II), from the mid-sagittal plane at half the torso's depth (arms left out), straight out laterally (+X), the first skin hit: the top of the iliac crest on the lateral midline."),
     ("hip_l", "Trochanterion: the most lateral thigh/pelvis skin vertex within ±1 cm of 1.5 cm below the hip joint centre (upperleg01.L head): the greater trochanter."),
     ("knee_l", "Mid-patella: from 1.5 cm above the knee joint centre (lowerleg01.L head, along the thigh), straight forward (−Y), the first skin hit."),
-    ("knee_inner_l", "Medial femoral epicondyle: the most medial (min X) thigh/shank skin vertex within ±1.5 cm of the knee joint centre's height."),
+    ("knee_inner_l", "Knee crease (popliteal fossa): from 1.5 cm above the knee joint centre (lowerleg01.L head, along the thigh), straight backward (+Y), the first skin hit: the centre of the back of the knee, behind the mid-patella point. BIM 6/7's hand-picked knee-inner points lie there (straight behind the knee cap on all 20 SHREC'07 bodies), not on the medial epicondyle."),
     ("ankle_l", "Lateral malleolus: the most lateral (max X) shank/foot skin vertex within ±2 cm of the ankle joint centre's height (foot.L head) and within 3 cm of it front-to-back."),
     ("heel_l", "Calcaneus, posterior: the most posterior (max Y) foot skin vertex within 4 cm of the sole (the foot's lowest vertex)."),
     ("toe_l", "Acropodion: the most anterior (min Y) skin vertex of the big toe (vertices weighted mostly to toe1-*.L)."),
@@ -272,7 +272,8 @@ impl<'a> Ctx<'a> {
                 Anchor::vertex(self.argmax(&c, |v| p[v].y) as u32)
             }
             "crotch" => {
-                Anchor::vertex(self.argmax(&self.verts(|v| self.mid[v]), |v| -p[v].z) as u32)
+                let h = (self.head("upperleg01.L") + self.head("upperleg01.R")) * 0.5;
+                self.ray(h, DVec3::NEG_Z)
             }
             "eye_l" => {
                 let e = self.head("eye.L");
@@ -400,10 +401,8 @@ impl<'a> Ctx<'a> {
             }
             "knee_inner_l" => {
                 let k = self.head("lowerleg01.L");
-                let c = self.verts(|v| {
-                    self.in_parts(v, &["thigh_l", "shank_l"]) && (p[v].z - k.z).abs() < 0.015
-                });
-                Anchor::vertex(self.argmax(&c, |v| -p[v].x) as u32)
+                let up = (self.head("upperleg01.L") - k).normalize();
+                self.ray(k + up * 0.015, DVec3::Y)
             }
             "ankle_l" => {
                 let a = self.head("foot.L");
