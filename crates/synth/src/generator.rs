@@ -385,7 +385,9 @@ impl<'m> Generator<'m> {
         let root = posed.heads[0];
         let low = posed.skin.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
         let shift = DVec3::new(-root.x, -root.y, -low);
-        let skin: Vec<DVec3> = posed.skin.iter().map(|p| *p + shift).collect();
+        let mut skin: Vec<DVec3> = posed.skin.iter().map(|p| *p + shift).collect();
+        // eye sockets and mouth closed as a scanner sees them (fill.rs)
+        m.openings.close(&mut skin);
         let heads: Vec<DVec3> = posed.heads.iter().map(|p| *p + shift).collect();
         let body = m.skin.mesh(skin);
 

@@ -50,7 +50,7 @@ pub const RULES: [(&str, &str); 26] = [
     ("neck_back", "Cervicale: the most posterior (max Y) mid-line skin vertex within ±3 cm of the height of the base of the neck (neck01 head): the C7 spinous process."),
     ("navel", "Omphalion: the deepest (max Y) anterior mid-line skin vertex between the hip joints' height + 4 cm and + 20 cm: the umbilical dimple."),
     ("crotch", "Crotch point: from the midpoint of the hip joint centres (upperleg01 heads), straight down (−Z), the first skin hit: the lowest point of the torso between the legs, where the inseams meet under the hip joints (the lowest mid-line vertex of the A-posed template lies 7 cm further back, on the perineum; SHREC'07's hand-picked crotch points lie under the hips)."),
-    ("eye_l", "Pupil point: where the line of sight through the eyeball centre (eye.L head), from in front along +Y, first meets the skin surface (the surface in the eye socket)."),
+    ("eye_l", "Pupil point: where the line of sight through the eyeball centre (eye.L head), from in front along +Y, first meets the skin surface: the membrane that closes the eye opening between the lids (fill.rs; the skin's socket behind it is not what a scanner sees)."),
     ("ear_l", "Ear centre: of the head skin vertices at least 3 mm more lateral than the side of the skull (within 1 cm of the head's greatest half-width, between the eye and the mouth height), the one closest to their centroid."),
     ("acromion_l", "Acromion: the highest skin vertex over the shoulder joint (upperarm01.L head), 0.5–3 cm lateral of its centre and within ±2 cm of it front-to-back: the lateral edge of the acromion at the top of the shoulder."),
     ("axilla_l", "Axilla: in the coronal slab ±1.5 cm about the shoulder joint, 2–14 cm below it and medial of it, the highest skin vertex whose normal points downwards (n·Z < −0.5): the apex of the armpit hollow."),
@@ -119,7 +119,9 @@ const WAIST_ABOVE_NAVEL: f64 = 0.04;
 
 impl<'a> Ctx<'a> {
     fn new(m: &'a BodyModel) -> Ctx<'a> {
-        let p = m.skin.pick(&m.template);
+        let mut p = m.skin.pick(&m.template);
+        // the rules run on the surface the datasets emit: eye sockets and mouth closed
+        m.openings.close(&mut p);
         let mesh = m.skin.mesh(p.clone());
         let n = mesh.vertex_normals();
         let p17 = parts17_labels(&m.rig, m.skin_weights());

@@ -29,6 +29,7 @@ pub mod shape_sampler;
 pub use pose::{sample_pose, Pose, PoseFamily};
 pub use shape_sampler::{sample_phenotype, ShapeOptions};
 pub mod collision;
+pub mod fill;
 pub mod generator;
 pub mod landmark_rules;
 pub mod landmarks;

@@ -235,8 +235,12 @@ pub struct BodyModel {
     pub mirror: Vec<u32>,
     /// Side of each hm08 vertex.
     pub side: Vec<MirrorSide>,
-    /// `true` for hm08 vertices of the mouth/throat/nose interior (anny's internal cavities).
+    /// `true` for hm08 vertices of the mouth/throat/nose interior and the eye sockets (anny's
+    /// internal cavities).
     pub cavity: Vec<bool>,
+    /// The skin's cavities and how to close them as a scanner sees them
+    /// ([`crate::fill::Openings`]).
+    pub openings: crate::fill::Openings,
     /// Calibrated phenotype distributions: `[boys, girls]`.
     pub calibration: [Calibration; 2],
 }
@@ -354,6 +358,8 @@ impl BodyModel {
                 cavity[v as usize] = true;
             }
         }
+        let skin_cavity: Vec<bool> = skin.hm08.iter().map(|&v| cavity[v as usize]).collect();
+        let openings = crate::fill::Openings::new(&skin.triangles, &skin_cavity);
         let calibration = [
             read_calibration(&assets.shape_calibration("boys.pth"))?,
             read_calibration(&assets.shape_calibration("girls.pth"))?,
@@ -379,6 +385,7 @@ impl BodyModel {
             mirror,
             side,
             cavity,
+            openings,
             calibration,
         })
     }
