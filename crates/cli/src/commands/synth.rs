@@ -51,6 +51,11 @@ pub struct Args {
     /// variation).
     #[arg(long)]
     pub calibrated_only: bool,
+    /// Largest |value| of the local-change shape parameters (waist, hips, bust, shoulders,
+    /// leg length, torso depth, ...; each body draws about half of them uniformly in
+    /// −M … M), 0–1 (default 0.35; 1 is the MakeHuman targets' full range).
+    #[arg(long, value_name = "M")]
+    pub local_changes: Option<f64>,
     /// Keep self-intersecting poses instead of drawing again.
     #[arg(long)]
     pub allow_self_intersections: bool,
@@ -88,6 +93,15 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
                 format!("--ages '{a}': expected A-B with 0 <= A <= B <= 110, e.g. 18-90")
             })?;
         shape.years = (lo, hi);
+    }
+    if let Some(m) = args.local_changes {
+        if !(0.0..=1.0).contains(&m) {
+            anyhow::bail!("--local-changes {m}: expected a value from 0 to 1 (1 = the targets' full range)");
+        }
+        if args.calibrated_only && m > 0.0 {
+            anyhow::bail!("--local-changes and --calibrated-only do not go together (the calibrated distribution has no local changes)");
+        }
+        shape.local_changes = m;
     }
     let t0 = std::time::Instant::now();
     let assets = AssetPaths::discover(args.assets.as_deref())?;
