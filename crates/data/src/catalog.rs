@@ -26,6 +26,11 @@ pub struct LandmarkDef {
     pub definition: &'static str,
     /// ISO 7250-1 / ISO 8559-1 / CAESAR name.
     pub iso: &'static str,
+    /// The geometric rule by which the built-in `phds` detector moves its learned prediction
+    /// onto the point this definition names (searched within a few cm, in the body frame and
+    /// the landmark's own segments), or `None` where no rule is applied because none helped
+    /// on held-out synthetic bodies and SHREC'07 (`reports/real/refinement.md`).
+    pub refinement: Option<&'static str>,
 }
 
 impl LandmarkDef {
@@ -41,28 +46,43 @@ impl LandmarkDef {
 
 macro_rules! mid {
     ($n:literal, $d:literal, $iso:literal) => {
+        mid!(@ $n, $d, $iso, None)
+    };
+    ($n:literal, $d:literal, $iso:literal, refine: $r:literal) => {
+        mid!(@ $n, $d, $iso, Some($r))
+    };
+    (@ $n:literal, $d:literal, $iso:literal, $r:expr) => {
         LandmarkDef {
             name: $n,
             side: Side::Mid,
             definition: $d,
             iso: $iso,
+            refinement: $r,
         }
     };
 }
 macro_rules! pair {
     ($l:literal, $r:literal, $d:literal, $iso:literal) => {
+        pair!(@ $l, $r, $d, $iso, None)
+    };
+    ($l:literal, $r:literal, $d:literal, $iso:literal, refine: $f:literal) => {
+        pair!(@ $l, $r, $d, $iso, Some($f))
+    };
+    (@ $l:literal, $r:literal, $d:literal, $iso:literal, $f:expr) => {
         [
             LandmarkDef {
                 name: $l,
                 side: Side::Left,
                 definition: $d,
                 iso: $iso,
+                refinement: $f,
             },
             LandmarkDef {
                 name: $r,
                 side: Side::Right,
                 definition: $d,
                 iso: $iso,
+                refinement: $f,
             },
         ]
     };
@@ -88,7 +108,8 @@ const MID: [LandmarkDef; 8] = [
     mid!(
         "nose_tip",
         "most anterior point of the nose (pronasale)",
-        "Pronasale"
+        "Pronasale",
+        refine: "most anterior point (body front) of the head within 1% of the body's geodesic diameter"
     ),
     mid!("mouth", "midpoint of the lip line (stomion)", "Stomion"),
     mid!(
@@ -125,7 +146,8 @@ const PAIRS: [LandmarkDef; 36] = flat([
         "ear_l",
         "ear_r",
         "centre of the outer ear (tragion region, most lateral ear point)",
-        "Tragion"
+        "Tragion",
+        refine: "most lateral point (body left/right) of the head within 2% of the body's geodesic diameter"
     ),
     pair!(
         "acromion_l",
@@ -221,7 +243,8 @@ const PAIRS: [LandmarkDef; 36] = flat([
         "toe_l",
         "toe_r",
         "tip of the big toe (hallux, acropodion)",
-        "Acropodion"
+        "Acropodion",
+        refine: "most anterior point (body front) of the foot within 1% of the body's geodesic diameter"
     ),
 ]);
 

@@ -6,7 +6,8 @@ use bodymark_data::catalog;
 /// Arguments of `bodymark methods`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Also list every landmark with its definition.
+    /// Also list every landmark with its definition (and, where the built-in `phds` detector
+    /// refines its prediction by that definition, the rule it applies).
     #[arg(long)]
     pub landmarks: bool,
 }
@@ -31,6 +32,9 @@ pub fn run(args: Args, _g: &Global) -> anyhow::Result<()> {
         outln!("landmarks:");
         for d in &catalog::LANDMARKS {
             outln!("  {:<16} {}", d.name, d.definition);
+            if let Some(r) = d.refinement {
+                outln!("  {:<16} phds refinement: {r}", "");
+            }
         }
     }
     Ok(())

@@ -25,6 +25,7 @@ pub mod part_frame;
 pub mod part_heat_diffusion;
 pub mod placement;
 mod prepare;
+pub mod rules;
 mod settings;
 pub mod shape_diameter;
 pub mod working_mesh;
@@ -43,7 +44,7 @@ use crate::{
 };
 use bodymark_data::catalog;
 use bodymark_data::dataset::Dataset;
-use bodymark_mesh::Mesh;
+use bodymark_mesh::{DVec3, Mesh};
 use rand::seq::index::sample as sample_indices;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -448,6 +449,16 @@ impl Phds {
     /// [`Error::Input`] for empty or tiny meshes, or segments from which no body frame can be
     /// made.
     pub fn predict_with_parts(&self, input: &Mesh, parts_input: &[i32]) -> Result<Prediction> {
+        self.predict_with_parts_in(input, parts_input, None)
+    }
+
+    /// [`Phds::predict_with_parts`] in a known body frame (`None`: the frame of the segments).
+    fn predict_with_parts_in(
+        &self,
+        input: &Mesh,
+        parts_input: &[i32],
+        axes: Option<rules::Axes>,
+    ) -> Result<Prediction> {
         let mut timings = Vec::new();
         let mut t = Instant::now();
         let mut lap = |stage: &str, timings: &mut Vec<StageTime>| {
@@ -468,7 +479,7 @@ impl Phds {
         lap("resample", &mut timings);
         let parts = transfer_labels(input, parts_input, &working.mesh);
         lap("segment", &mut timings);
-        let mut pred = self.predict_working(input, &working, &parts, None, &mut timings)?;
+        let mut pred = self.predict_working(input, &working, &parts, None, axes, &mut timings)?;
         pred.timings = timings;
         Ok(pred)
     }
@@ -489,7 +500,7 @@ impl Phds {
         seg: &bodymark_segment::Segmentation,
         segment_s: f64,
     ) -> Result<Prediction> {
-        let pred = self.predict_with_parts(input, &seg.parts14);
+        let pred = self.predict_with_parts_in(input, &seg.parts14, Some(axes_of(&seg.frame)));
         self.fold_segmentation(pred, seg, segment_s)
     }
 
@@ -563,6 +574,7 @@ impl Phds {
         working: &WorkingMesh,
         parts: &[i32],
         eigenpairs: Option<bodymark_spectral::eigen::EigenPairs>,
+        axes: Option<rules::Axes>,
         timings: &mut Vec<StageTime>,
     ) -> Result<Prediction> {
         let mut t = Instant::now();
@@ -618,18 +630,14 @@ impl Phds {
         let areas = bodymark_spectral::mass::lumped_mass(mesh);
         let edge = mesh.mean_edge_length();
         let faces_of = placement::vertex_faces(mesh);
-        let mut landmarks = Vec::new();
-        let mut missing_parts = Vec::new();
-        for (r, cand) in self.regressors.iter().zip(&scores) {
-            let name = catalog::landmark(&r.name)
-                .map(|d| d.name)
-                .unwrap_or("unknown");
-            let (x, xb, pm) = match place_mode {
+        // One landmark placed on a field: (surface point, its vertex-side anchor, peak).
+        let place_on = |cand: &[(u32, f32)]| -> Option<(DVec3, DVec3, f64)> {
+            match place_mode {
                 PlaceMode::Mode {
                     radius_edges,
                     floor,
                 } => {
-                    let Some(p) = placement::place(
+                    let p = placement::place(
                         &mesh.positions,
                         &areas,
                         cand,
@@ -639,30 +647,126 @@ impl Phds {
                             seed_floor: 0.9,
                             iterations: 30,
                         },
-                    ) else {
-                        missing_parts.push(name);
-                        continue;
-                    };
+                    )?;
                     let on = placement::project_locally(mesh, &faces_of, &p.support, p.position)
                         .map(|sp| mesh.point_at(&sp))
                         .unwrap_or(p.position);
-                    (on, on, p.peak.max(0.0))
+                    Some((on, on, p.peak.max(0.0)))
                 }
                 PlaceMode::ArgMax => {
-                    let Some(&(best, pmax)) = cand
+                    let &(best, pmax) = cand
                         .iter()
-                        .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
-                    else {
-                        missing_parts.push(name);
-                        continue;
-                    };
+                        .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))?;
                     let pm = pmax.max(0.0) as f64;
                     // One-ring refinement (a wider radius was tried: better median, but a
                     // centroid between two limbs can project onto the wrong one).
                     let x = refine(mesh, &neighbours, cand, best, pm, 0.0, 0.5);
-                    (x, mesh.positions[best as usize], pm)
+                    Some((x, mesh.positions[best as usize], pm))
                 }
-            };
+            }
+        };
+        let mut missing_parts = Vec::new();
+        // (regressor index, name, position, anchor, peak, confidence factor)
+        let mut placed: Vec<(usize, &'static str, DVec3, DVec3, f64, f64)> = Vec::new();
+        for (ri, (r, cand)) in self.regressors.iter().zip(&scores).enumerate() {
+            let name = catalog::landmark(&r.name)
+                .map(|d| d.name)
+                .unwrap_or("unknown");
+            match place_on(cand) {
+                Some((x, xb, pm)) => placed.push((ri, name, x, xb, pm, 1.0)),
+                None => missing_parts.push(name),
+            }
+        }
+        // Left/right: each symmetric pair decided together in the body frame (issue 14 item 4).
+        let axes = axes.unwrap_or_else(|| {
+            part_frame::frame_from_parts(mesh, parts, &areas)
+                .map(|f| rules::Axes {
+                    up: f.up,
+                    front: f.front,
+                    left: f.left,
+                })
+                .unwrap_or(rules::Axes {
+                    up: DVec3::Z,
+                    front: DVec3::NEG_Y,
+                    left: DVec3::X,
+                })
+        });
+        let mut ctx = rules::Context::new(input, mesh, parts, &neighbours, axes, diameter);
+        // The head's mid-sagittal plane through the predicted face (it follows a turned head).
+        let face: Vec<DVec3> = placed
+            .iter()
+            .filter(|p| matches!(p.1, "nose_tip" | "mouth" | "chin"))
+            .map(|p| p.2)
+            .collect();
+        if !face.is_empty() {
+            ctx.set_head_centre(Some(
+                face.iter().fold(DVec3::ZERO, |a, &b| a + b) / face.len() as f64,
+            ));
+        }
+        if sides_from_env() {
+            let index: std::collections::HashMap<&str, usize> =
+                placed.iter().enumerate().map(|(i, p)| (p.1, i)).collect();
+            for (i, p) in placed.clone().iter().enumerate() {
+                let Some(mirror) = catalog::mirror_name(p.1) else {
+                    continue;
+                };
+                if !p.1.ends_with("_l") {
+                    continue;
+                }
+                let Some(&j) = index.get(mirror) else {
+                    continue;
+                };
+                // Decided again after each fix (a re-placed one may leave its mirror the one
+                // that is undecided), at most three times; the least sure decision counts.
+                let mut conf = 1.0f64;
+                for _round in 0..3 {
+                    let (Some(vl), Some(vr)) = (
+                        rules::side_vote(&ctx, placed[i].2),
+                        rules::side_vote(&ctx, placed[j].2),
+                    ) else {
+                        break;
+                    };
+                    let (fix, c) = rules::decide_pair(vl, vr, 0.03 * diameter);
+                    conf = conf.min(c);
+                    match fix {
+                        rules::PairFix::Keep => break,
+                        rules::PairFix::Swap => {
+                            let (a, b) = (placed[i], placed[j]);
+                            placed[i] = (a.0, a.1, b.2, b.3, b.4, a.5);
+                            placed[j] = (b.0, b.1, a.2, a.3, a.4, b.5);
+                        }
+                        rules::PairFix::Replace { left, margin } => {
+                            let k = if left { i } else { j };
+                            let want = if left { 1.0 } else { -1.0 };
+                            let ri = placed[k].0;
+                            let own: Vec<(u32, f32)> = scores[ri]
+                                .iter()
+                                .copied()
+                                .filter(|&(v, _)| {
+                                    rules::vertex_on_side(&ctx, v as usize, want, margin)
+                                })
+                                .collect();
+                            match place_on(&own) {
+                                Some((x, xb, pm)) => {
+                                    placed[k].2 = x;
+                                    placed[k].3 = xb;
+                                    placed[k].4 = pm;
+                                }
+                                None => break,
+                            }
+                        }
+                    }
+                }
+                let c = conf;
+                placed[i].5 *= c;
+                placed[j].5 *= c;
+            }
+        }
+        lap("place", timings);
+        let selection = rules::Selection::from_env();
+        let mut landmarks = Vec::new();
+        for &(ri, name, x, xb, pm, side_conf) in &placed {
+            let cand = &scores[ri];
             // Runner-up far from the landmark.
             let pfar = cand
                 .iter()
@@ -674,7 +778,12 @@ impl Phds {
             } else {
                 0.0
             };
-            let confidence = (pm.min(1.0) * margin).clamp(0.0, 1.0);
+            let confidence = (pm.min(1.0) * margin * side_conf).clamp(0.0, 1.0);
+            let x = if selection.includes(name) {
+                ctx.refine(name, x).unwrap_or(x)
+            } else {
+                x
+            };
             let Some(point) = back.project(x) else {
                 continue;
             };
@@ -699,13 +808,28 @@ impl Phds {
                 landmarks.len()
             ));
         }
-        lap("place", timings);
+        lap("refine", timings);
         Ok(Prediction {
             landmarks,
             warnings,
             timings: Vec::new(),
         })
     }
+}
+
+/// The segmenter's body frame as the refinement rules' axes.
+fn axes_of(f: &bodymark_segment::BodyFrame) -> rules::Axes {
+    rules::Axes {
+        up: f.up,
+        front: f.front,
+        left: f.left,
+    }
+}
+
+/// Whether symmetric pairs are decided together (`BODYMARK_PHDS_SIDES=off` turns it off, for
+/// experiments).
+fn sides_from_env() -> bool {
+    !matches!(std::env::var("BODYMARK_PHDS_SIDES").as_deref(), Ok("off"))
 }
 
 /// How a landmark is placed on its regressor's field.
@@ -895,7 +1019,14 @@ impl Landmarker for Phds {
             },
         ];
         let pred = self
-            .predict_working(mesh, &working, &seg.parts14, eigenpairs, &mut timings)
+            .predict_working(
+                mesh,
+                &working,
+                &seg.parts14,
+                eigenpairs,
+                Some(axes_of(&seg.frame)),
+                &mut timings,
+            )
             .map(|mut p| {
                 p.timings = timings;
                 p
