@@ -719,10 +719,11 @@ impl Phds {
                 // Decided again after each fix (a re-placed one may leave its mirror the one
                 // that is undecided), at most three times; the least sure decision counts.
                 let mut conf = 1.0f64;
+                let decider = rules::decider_of(p.1);
                 for _round in 0..3 {
                     let (Some(vl), Some(vr)) = (
-                        rules::side_vote(&ctx, placed[i].2),
-                        rules::side_vote(&ctx, placed[j].2),
+                        rules::side_vote(&ctx, placed[i].2, decider),
+                        rules::side_vote(&ctx, placed[j].2, decider),
                     ) else {
                         break;
                     };
@@ -743,7 +744,7 @@ impl Phds {
                                 .iter()
                                 .copied()
                                 .filter(|&(v, _)| {
-                                    rules::vertex_on_side(&ctx, v as usize, want, margin)
+                                    rules::vertex_on_side(&ctx, v as usize, want, margin, decider)
                                 })
                                 .collect();
                             match place_on(&own) {
