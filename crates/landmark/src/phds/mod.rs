@@ -703,6 +703,17 @@ impl Phds {
                 face.iter().fold(DVec3::ZERO, |a, &b| a + b) / face.len() as f64,
             ));
         }
+        // The body's plane through the predicted mid-line torso landmarks.
+        let midline: Vec<DVec3> = placed
+            .iter()
+            .filter(|p| matches!(p.1, "neck_front" | "neck_back" | "navel" | "crotch"))
+            .map(|p| p.2)
+            .collect();
+        if !midline.is_empty() && torso_plane_from_env() {
+            ctx.set_torso_centre(Some(
+                midline.iter().fold(DVec3::ZERO, |a, &b| a + b) / midline.len() as f64,
+            ));
+        }
         if sides_from_env() {
             let index: std::collections::HashMap<&str, usize> =
                 placed.iter().enumerate().map(|(i, p)| (p.1, i)).collect();
@@ -831,6 +842,15 @@ fn axes_of(f: &bodymark_segment::BodyFrame) -> rules::Axes {
 /// experiments).
 fn sides_from_env() -> bool {
     !matches!(std::env::var("BODYMARK_PHDS_SIDES").as_deref(), Ok("off"))
+}
+
+/// Whether the body's mid-sagittal plane passes through the predicted mid-line torso
+/// landmarks (the default) or the torso's centroid (`BODYMARK_PHDS_TORSO_PLANE=centroid`).
+fn torso_plane_from_env() -> bool {
+    !matches!(
+        std::env::var("BODYMARK_PHDS_TORSO_PLANE").as_deref(),
+        Ok("centroid")
+    )
 }
 
 /// How a landmark is placed on its regressor's field.

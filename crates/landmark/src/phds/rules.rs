@@ -214,6 +214,8 @@ pub struct Context<'a> {
     neighbours: &'a [Vec<u32>],
     /// The centre of the head's mid-sagittal plane, when the face is known.
     head_centre: Option<DVec3>,
+    /// A point of the body's mid-sagittal plane, when mid-line torso landmarks are known.
+    torso_centre: Option<DVec3>,
 }
 
 /// The usual search radius as a fraction of the geodesic diameter of the body (about 3.6 cm
@@ -263,7 +265,15 @@ impl<'a> Context<'a> {
             centroids,
             neighbours,
             head_centre: None,
+            torso_centre: None,
         }
+    }
+
+    /// Put the body's mid-sagittal plane through `c` (e.g. the mean of the predicted
+    /// mid-line torso landmarks) instead of the torso's centroid, which an asymmetric
+    /// segmentation of the shoulders or hips shifts sideways.
+    pub fn set_torso_centre(&mut self, c: Option<DVec3>) {
+        self.torso_centre = c;
     }
 
     /// Turn the head's mid-sagittal plane to contain `c` (e.g. the mean of the predicted
@@ -291,7 +301,7 @@ impl<'a> Context<'a> {
                 .unwrap_or(left);
             Some((c, normal))
         } else {
-            Some((self.centroid(TORSO)?, left))
+            Some((self.torso_centre.or_else(|| self.centroid(TORSO))?, left))
         }
     }
 
