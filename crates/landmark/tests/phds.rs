@@ -169,7 +169,14 @@ fn learns_toy_landmarks_and_round_trips() {
         let stages: Vec<&str> = pred.timings.iter().map(|t| t.stage.as_str()).collect();
         assert_eq!(
             stages,
-            ["resample", "segment", "descriptors", "regress", "place", "refine"]
+            [
+                "resample",
+                "segment",
+                "descriptors",
+                "regress",
+                "place",
+                "refine"
+            ]
         );
         for (d, m) in pred.landmarks.iter().zip(&marks) {
             let e = (d.position - *m).length() / height;
