@@ -13,6 +13,9 @@
 //! * [`part_heat_diffusion`] – PHDS ([`PhdsSolver`]).
 //! * [`label_field`] – Eq. 4 ([`label_field::label_field`]).
 //! * [`features`] – the feature vector ([`FeatureSettings`], [`vertex_features`]).
+//! * [`rules`] – after placement, symmetric pairs are decided together in the body frame
+//!   (issue 14 item 4) and landmarks with a catalog `refinement` are moved to the point their
+//!   definition names (item 3; `reports/real/refinement.md`).
 //! * [`Phds`] – the trained landmarker: [`Phds::fit`], [`Landmarker::predict`],
 //!   [`Phds::predict_with_parts`].
 
