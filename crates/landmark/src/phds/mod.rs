@@ -607,6 +607,14 @@ impl Phds {
                 .map(|r| {
                     let mut allowed = [false; 14];
                     r.parts.iter().for_each(|&k| allowed[k as usize] = true);
+                    if let Some(own) = rules::definition_parts(&r.name) {
+                        let mut narrowed = [false; 14];
+                        own.iter()
+                            .for_each(|&k| narrowed[k as usize] = allowed[k as usize]);
+                        if narrowed.iter().any(|&a| a) {
+                            allowed = narrowed;
+                        }
+                    }
                     let mut preds = Vec::new();
                     let mut scratch = Vec::new();
                     (0..n)

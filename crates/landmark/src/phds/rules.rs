@@ -135,6 +135,18 @@ fn radius_of(name: &str) -> f64 {
         .unwrap_or(RADIUS_OF_DIAMETER)
 }
 
+/// The `parts14` labels a landmark's own definition allows it on, where the parts learned from
+/// training are not enough: the crotch is "the lowest point of the torso between the legs"
+/// (catalog), so never on a foot, which squatting and sitting training bodies bring within
+/// reach of its label field (a crotch was placed on an ankle, 0.45–0.54 of the diameter away,
+/// on a squatting and a sitting body). `None`: the learned parts alone.
+pub fn definition_parts(name: &str) -> Option<&'static [i32]> {
+    match name {
+        "crotch" => Some(&[TORSO, THIGH, THIGH + 1]),
+        _ => None,
+    }
+}
+
 /// The rule of a catalog landmark (`knee_l` → [`Rule::Knee`]), if it has one.
 pub fn rule_of(name: &str) -> Option<Rule> {
     let base = name
@@ -843,6 +855,16 @@ mod tests {
             }
         }
         assert!(on > 0);
+    }
+
+    #[test]
+    fn the_crotch_is_never_looked_for_on_a_foot_or_a_limb_end() {
+        let own = definition_parts("crotch").expect("crotch has definition parts");
+        assert!(own.contains(&TORSO) && own.contains(&THIGH) && own.contains(&(THIGH + 1)));
+        for p in [HEAD, FOOT, FOOT + 1, HAND, HAND + 1, SHANK, SHANK + 1] {
+            assert!(!own.contains(&p), "part {p} allowed for the crotch");
+        }
+        assert!(definition_parts("nose_tip").is_none());
     }
 
     #[test]
