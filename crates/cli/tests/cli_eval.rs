@@ -510,6 +510,31 @@ fn train_detect_cv_and_compare() {
         tmp.path(),
     ));
     assert!(out.contains("trained template-nn on 2 samples"), "{out}");
+    // Two directories train together (the same split of each: 2 + 2 samples).
+    std::fs::create_dir(tmp.path().join("data2")).unwrap();
+    for e in std::fs::read_dir(&data).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, tmp.path().join("data2").join(p.file_name().unwrap())).unwrap();
+    }
+    let out = ok(&bodymark(
+        &[
+            "train",
+            "--method",
+            "template-nn",
+            "--data",
+            "data",
+            "--data",
+            "data2",
+            "--split",
+            "train",
+            "-o",
+            "t2.bmm",
+            "--set",
+            "samples=400",
+        ],
+        tmp.path(),
+    ));
+    assert!(out.contains("trained template-nn on 4 samples"), "{out}");
     let e = err(&bodymark(
         &[
             "train",

@@ -183,6 +183,25 @@ fn synth_explains_bad_options_and_missing_assets() {
             "1",
             "--out",
             d,
+            "--local-changes",
+            "1.5",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr)
+            .contains("--local-changes 1.5: expected a value from 0 to 1"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = bodymark()
+        .args([
+            "synth",
+            "--count",
+            "1",
+            "--out",
+            d,
             "--assets",
             "/nonexistent/anny",
         ])

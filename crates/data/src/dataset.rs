@@ -424,6 +424,39 @@ impl Dataset {
         s.into_iter().map(str::to_string).collect()
     }
 
+    /// Several datasets as one, for training on all of them: the samples of each in order,
+    /// the first one's root and metadata, the names joined with " + ". A stem that an earlier
+    /// dataset already has is prefixed with its own dataset's name (`name/stem`), so stems
+    /// stay unique; subjects are kept as they are (the same subject in two directories is the
+    /// same person, which subject-aware splits must know).
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] when `sets` is empty.
+    pub fn merge(sets: Vec<Dataset>) -> Result<Dataset> {
+        let mut it = sets.into_iter();
+        let mut out = it.next().ok_or_else(|| Error::Invalid {
+            path: PathBuf::new(),
+            message: "no dataset to merge".into(),
+        })?;
+        let mut names = vec![out.name()];
+        let mut stems: BTreeSet<String> = out.samples.iter().map(|s| s.stem.clone()).collect();
+        for d in it {
+            let name = d.name();
+            for mut s in d.samples {
+                if stems.contains(&s.stem) {
+                    s.stem = format!("{name}/{}", s.stem);
+                }
+                stems.insert(s.stem.clone());
+                out.samples.push(s);
+            }
+            names.push(name);
+        }
+        if names.len() > 1 {
+            out.meta.name = Some(names.join(" + "));
+        }
+        Ok(out)
+    }
+
     /// A view with only the samples whose indices are given.
     pub fn subset(&self, indices: &[usize]) -> Dataset {
         Dataset {
@@ -518,6 +551,27 @@ mod tests {
             });
         }
         meta.write(&dir.join("dataset.json"), false).unwrap();
+    }
+
+    #[test]
+    fn merged_datasets_keep_every_sample_with_unique_stems() {
+        let a = tempfile::tempdir().unwrap();
+        let b = tempfile::tempdir().unwrap();
+        make(a.path(), &[("0000", "s1"), ("0001", "s2")]);
+        make(b.path(), &[("0000", "t1"), ("0002", "s2")]);
+        let da = Dataset::open(a.path()).unwrap();
+        let db = Dataset::open(b.path()).unwrap();
+        let bname = db.name();
+        let m = Dataset::merge(vec![da, db]).unwrap();
+        assert_eq!(m.len(), 4);
+        let stems: Vec<&str> = m.samples.iter().map(|s| s.stem.as_str()).collect();
+        let clash = format!("{bname}/0000");
+        assert_eq!(stems, ["0000", "0001", clash.as_str(), "0002"]);
+        // the files are still the right ones, and a shared subject stays one subject
+        assert_eq!(m.samples[2].mesh_path, b.path().join("0000.ply"));
+        assert_eq!(m.subjects(), ["s1", "s2", "t1"]);
+        assert!(m.name().contains(" + "));
+        assert!(Dataset::merge(Vec::new()).is_err());
     }
 
     #[test]

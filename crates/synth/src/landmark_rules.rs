@@ -460,7 +460,10 @@ impl<'a> Ctx<'a> {
         };
         for t in &self.m.skin.triangles {
             let idx = t.map(|v| v as usize);
-            if idx.iter().any(|&v| self.cavity[v] || self.in_parts(v, &ARMS)) {
+            if idx
+                .iter()
+                .any(|&v| self.cavity[v] || self.in_parts(v, &ARMS))
+            {
                 continue;
             }
             for k in 0..3 {

@@ -96,7 +96,9 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     }
     if let Some(m) = args.local_changes {
         if !(0.0..=1.0).contains(&m) {
-            anyhow::bail!("--local-changes {m}: expected a value from 0 to 1 (1 = the targets' full range)");
+            anyhow::bail!(
+                "--local-changes {m}: expected a value from 0 to 1 (1 = the targets' full range)"
+            );
         }
         if args.calibrated_only && m > 0.0 {
             anyhow::bail!("--local-changes and --calibrated-only do not go together (the calibrated distribution has no local changes)");

@@ -14,20 +14,21 @@ use std::time::Instant;
 /// Trains METHOD on the meshes of DIR that have ground truth (STEM.landmarks.json) and writes
 /// the model to -o. Training is deterministic for a seed.
 ///
-/// `--method segment` trains the body-part segmenter instead (`bodymark segment --model`) on
-/// the meshes' part labels (STEM.parts.json); it takes `--data` several times to train on
-/// several directories together (e.g. one `bodymark synth` directory per resolution).
+/// `--data` may be given several times to train on several directories together (e.g. one
+/// `bodymark synth` directory per resolution). `--method segment` trains the body-part
+/// segmenter instead (`bodymark segment --model`) on the meshes' part labels (STEM.parts.json).
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Examples:\n  \
     bodymark train --method template-nn --data train/ -o template.bmm\n  \
+    bodymark train --method phds --data synth-2k/ --data synth-12k/ -o phds.bmmodel\n  \
     bodymark train --method template-nn --data synth/ --split train --landmarks seed17 --set icp=10 -o t.bmm\n  \
     bodymark train --method segment --data synth-2k/ --data synth-9k/ --set rounds=80 -o parts.bmseg")]
 pub struct Args {
     /// The method to train (see `bodymark methods`), or `segment` for the body-part segmenter.
     #[arg(long, value_name = "M")]
     pub method: String,
-    /// The dataset directory (meshes with .landmarks.json sidecars, optional dataset.json);
-    /// `--method segment` accepts several.
+    /// A dataset directory (meshes with .landmarks.json sidecars, optional dataset.json);
+    /// repeat to train on several together.
     #[arg(long, value_name = "DIR", required = true)]
     pub data: Vec<PathBuf>,
     /// The landmarks to learn: a set (all, seed17, seed16, seed8) or a comma-separated list.
@@ -150,14 +151,12 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     if args.method == "segment" {
         return run_segment(&args, g);
     }
-    if args.data.len() != 1 {
-        bail!(
-            "--data: method '{}' trains on one dataset directory ({} given)",
-            args.method,
-            args.data.len()
-        );
-    }
-    let data = &args.data[0];
+    let data_names = args
+        .data
+        .iter()
+        .map(|d| d.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
     let method = bodymark_landmark::method(&args.method)?;
     let Some(train) = method.train else {
         bail!(
@@ -168,21 +167,26 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     };
     bodymark_data::format::check_output(&args.output, args.force)?;
     let options = train_options(&args.landmarks, args.seed, &args.settings, g.progress())?;
-    let mut ds = Dataset::open(data)?;
-    if let Some(split) = &args.split {
-        let idx = ds.split_named(split);
-        if idx.is_empty() {
-            bail!(
-                "{}: no sample has split '{split}' in dataset.json",
-                data.display()
-            );
+    let mut sets = Vec::new();
+    for data in &args.data {
+        let mut ds = Dataset::open(data)?;
+        if let Some(split) = &args.split {
+            let idx = ds.split_named(split);
+            if idx.is_empty() {
+                bail!(
+                    "{}: no sample has split '{split}' in dataset.json",
+                    data.display()
+                );
+            }
+            ds = ds.subset(&idx);
         }
-        ds = ds.subset(&idx);
+        ds.validate(true)?;
+        sets.push(ds);
     }
-    ds.validate(true)?;
+    let ds = Dataset::merge(sets)?;
     let start = Instant::now();
     let model = train(&ds, &options)
-        .with_context(|| format!("training '{}' on {}", method.name, data.display()))?;
+        .with_context(|| format!("training '{}' on {data_names}", method.name))?;
     let seconds = start.elapsed().as_secs_f64();
     let mut file = model.to_model()?;
     file.header.training.seconds = seconds;
