@@ -92,7 +92,7 @@ fn train_segment_errors_name_the_problem() {
         e.contains("unknown setting 'roundz'") && e.contains("rounds"),
         "{e}"
     );
-    // Landmark methods take one directory.
+    // The same directory twice would count its samples double.
     let o = bodymark(
         &[
             "train",
@@ -109,7 +109,7 @@ fn train_segment_errors_name_the_problem() {
     );
     assert!(!o.status.success());
     assert!(
-        stderr(&o).contains("trains on one dataset directory"),
+        stderr(&o).contains("the same directory is given twice"),
         "{}",
         stderr(&o)
     );

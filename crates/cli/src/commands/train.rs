@@ -94,18 +94,7 @@ fn run_segment(args: &Args, g: &Global) -> anyhow::Result<()> {
     .context("--set")?;
     let mut sets = Vec::new();
     for dir in &args.data {
-        let mut ds = Dataset::open(dir)?;
-        if let Some(split) = &args.split {
-            let idx = ds.split_named(split);
-            if idx.is_empty() {
-                bail!(
-                    "{}: no sample has split '{split}' in dataset.json",
-                    dir.display()
-                );
-            }
-            ds = ds.subset(&idx);
-        }
-        ds.validate(false)?;
+        let ds = open_split(dir, args.split.as_deref(), false)?;
         if let Some(s) = ds.samples.iter().find(|s| s.parts_path.is_none()) {
             bail!(
                 "{}: no part labels ({}.parts.json is missing); --method segment trains on .parts.json labels, as `bodymark synth` writes them",
@@ -148,6 +137,16 @@ fn run_segment(args: &Args, g: &Global) -> anyhow::Result<()> {
 
 /// Run `bodymark train`.
 pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
+    let mut seen = std::collections::BTreeSet::new();
+    for d in &args.data {
+        let key = d.canonicalize().unwrap_or_else(|_| d.clone());
+        if !seen.insert(key) {
+            bail!(
+                "--data {}: the same directory is given twice (its samples would count double)",
+                d.display()
+            );
+        }
+    }
     if args.method == "segment" {
         return run_segment(&args, g);
     }
@@ -169,19 +168,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     let options = train_options(&args.landmarks, args.seed, &args.settings, g.progress())?;
     let mut sets = Vec::new();
     for data in &args.data {
-        let mut ds = Dataset::open(data)?;
-        if let Some(split) = &args.split {
-            let idx = ds.split_named(split);
-            if idx.is_empty() {
-                bail!(
-                    "{}: no sample has split '{split}' in dataset.json",
-                    data.display()
-                );
-            }
-            ds = ds.subset(&idx);
-        }
-        ds.validate(true)?;
-        sets.push(ds);
+        sets.push(open_split(data, args.split.as_deref(), true)?);
     }
     let ds = Dataset::merge(sets)?;
     let start = Instant::now();
@@ -223,4 +210,26 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// A training directory, only its samples of `split` when one is named, validated
+/// (`require_landmarks`: every sample needs its .landmarks.json).
+fn open_split(
+    dir: &std::path::Path,
+    split: Option<&str>,
+    require_landmarks: bool,
+) -> anyhow::Result<Dataset> {
+    let mut ds = Dataset::open(dir)?;
+    if let Some(split) = split {
+        let idx = ds.split_named(split);
+        if idx.is_empty() {
+            bail!(
+                "{}: no sample has split '{split}' in dataset.json",
+                dir.display()
+            );
+        }
+        ds = ds.subset(&idx);
+    }
+    ds.validate(require_landmarks)?;
+    Ok(ds)
 }
