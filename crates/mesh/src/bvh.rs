@@ -92,6 +92,16 @@ struct Node {
     count: u32,
 }
 
+impl Node {
+    /// A placeholder, filled in once its subtree is built.
+    const BLANK: Node = Node {
+        min: DVec3::ZERO,
+        max: DVec3::ZERO,
+        start: 0,
+        count: 0,
+    };
+}
+
 /// A bounding volume hierarchy over the triangles of a mesh. See the [module docs](self).
 #[derive(Debug, Clone)]
 pub struct Bvh {
@@ -212,13 +222,7 @@ impl Bvh {
         drop(keys);
         let positions: &[DVec3] = positions;
         let corners: &[[u32; 3]] = corners;
-        let blank = Node {
-            min: DVec3::ZERO,
-            max: DVec3::ZERO,
-            start: 0,
-            count: 0,
-        };
-        bvh.nodes.push(blank);
+        bvh.nodes.push(Node::BLANK);
         /// Fill node `node` over slots `start..end` and its subtree; returns its bounds.
         fn fill(
             nodes: &mut Vec<Node>,
@@ -322,14 +326,8 @@ impl Bvh {
             match mid {
                 Some(mid) => {
                     let left = bvh.nodes.len();
-                    let blank = Node {
-                        min: DVec3::ZERO,
-                        max: DVec3::ZERO,
-                        start: 0,
-                        count: 0,
-                    };
-                    bvh.nodes.push(blank);
-                    bvh.nodes.push(blank);
+                    bvh.nodes.push(Node::BLANK);
+                    bvh.nodes.push(Node::BLANK);
                     bvh.nodes[node] = Node {
                         min: bmin,
                         max: bmax,

@@ -663,6 +663,39 @@ impl Topology {
     }
 }
 
+/// The faces incident to each of `n` vertices, in face order: a plain list per vertex, for
+/// the callers that need no more than that of a [`Topology`]. Corners `>= n` are skipped.
+pub fn vertex_faces(faces: &[[u32; 3]], n: usize) -> Vec<Vec<u32>> {
+    let mut vf = vec![Vec::new(); n];
+    for (f, face) in faces.iter().enumerate() {
+        for &v in face {
+            if let Some(l) = vf.get_mut(v as usize) {
+                l.push(f as u32);
+            }
+        }
+    }
+    vf
+}
+
+/// The one-ring of each of `n` vertices (sorted, without repeats): the vertices sharing an
+/// edge with it. Edges with a corner `>= n` are skipped.
+pub fn vertex_neighbours(faces: &[[u32; 3]], n: usize) -> Vec<Vec<u32>> {
+    let mut nb = vec![Vec::new(); n];
+    for &[a, b, c] in faces {
+        for (x, y) in [(a, b), (b, c), (c, a)] {
+            if (x as usize) < n && (y as usize) < n {
+                nb[x as usize].push(y);
+                nb[y as usize].push(x);
+            }
+        }
+    }
+    for l in &mut nb {
+        l.sort_unstable();
+        l.dedup();
+    }
+    nb
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -817,5 +850,26 @@ mod tests {
             let expect = m.positions[4].distance(DVec3::X) + m.positions[4].distance(DVec3::Y);
             assert!((l.length - expect).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn plain_adjacency_lists_agree_with_the_topology() {
+        let m = shapes::icosphere(1.0, 2);
+        let t = Topology::new(&m);
+        let vf = vertex_faces(&m.faces, m.vertex_count());
+        let nb = vertex_neighbours(&m.faces, m.vertex_count());
+        for v in 0..m.vertex_count() {
+            let mut a = vf[v].clone();
+            let mut b = t.vertex_faces(v).to_vec();
+            a.sort_unstable();
+            b.sort_unstable();
+            assert_eq!(a, b, "faces of {v}");
+            let mut r = t.one_ring(v).to_vec();
+            r.sort_unstable();
+            assert_eq!(nb[v], r, "one-ring of {v}");
+        }
+        // out-of-range corners are skipped, not a panic
+        assert_eq!(vertex_faces(&[[0, 1, 9]], 2), vec![vec![0], vec![0]]);
+        assert_eq!(vertex_neighbours(&[[0, 1, 9]], 2), vec![vec![1], vec![0]]);
     }
 }

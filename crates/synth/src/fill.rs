@@ -37,20 +37,7 @@ impl Openings {
     /// a rim (a closed cavity surface on its own) are left alone.
     pub fn new(triangles: &[[u32; 3]], cavity: &[bool]) -> Openings {
         let n = cavity.len();
-        let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); n];
-        for t in triangles {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                if (a as usize) < n && (b as usize) < n {
-                    nbrs[a as usize].push(b);
-                    nbrs[b as usize].push(a);
-                }
-            }
-        }
-        for l in &mut nbrs {
-            l.sort_unstable();
-            l.dedup();
-        }
+        let nbrs = bodymark_mesh::topology::vertex_neighbours(triangles, n);
         let mut comp = vec![u32::MAX; n];
         let mut out = Openings::default();
         for s in 0..n {

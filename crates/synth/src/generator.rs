@@ -404,7 +404,8 @@ impl<'m> Generator<'m> {
             let fine = self.fine(k);
             let r = resample(fine, &body.positions, k, &mut rng_aug);
             let new_mesh = Mesh::new(r.positions, r.faces)?;
-            let vf = vertex_faces(&new_mesh);
+            let vf =
+                bodymark_mesh::topology::vertex_faces(&new_mesh.faces, new_mesh.vertex_count());
             p17 = r
                 .coarse_vertex
                 .iter()
@@ -570,17 +571,6 @@ fn project_near(mesh: &Mesh, vf: &[Vec<u32>], v: u32, x: DVec3) -> SurfacePoint 
         }
     }
     best.map(|b| b.1).expect("a mesh with faces")
-}
-
-/// The faces around each vertex.
-fn vertex_faces(mesh: &Mesh) -> Vec<Vec<u32>> {
-    let mut vf = vec![Vec::new(); mesh.vertex_count()];
-    for (f, t) in mesh.faces.iter().enumerate() {
-        for &v in t {
-            vf[v as usize].push(f as u32);
-        }
-    }
-    vf
 }
 
 /// A uniformly random rotation (Shoemake 1992, "Uniform random rotations", Graphics Gems III).

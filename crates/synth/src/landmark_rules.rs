@@ -132,18 +132,7 @@ impl<'a> Ctx<'a> {
             .map(|&v| m.mirror[v as usize] == v)
             .collect();
         let cavity = m.skin.hm08.iter().map(|&v| m.cavity[v as usize]).collect();
-        let mut nbrs = vec![Vec::new(); p.len()];
-        for t in &m.skin.triangles {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                nbrs[a as usize].push(b);
-                nbrs[b as usize].push(a);
-            }
-        }
-        for l in &mut nbrs {
-            l.sort_unstable();
-            l.dedup();
-        }
+        let nbrs = bodymark_mesh::topology::vertex_neighbours(&m.skin.triangles, p.len());
         let (heads, tails) = m.rig.joints(&m.template);
         let (lo, hi) = p
             .iter()

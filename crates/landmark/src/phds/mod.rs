@@ -633,14 +633,14 @@ impl Phds {
         };
         lap("regress", timings);
 
-        let neighbours = vertex_neighbours(mesh);
+        let neighbours = bodymark_mesh::topology::vertex_neighbours(&mesh.faces, n);
         let diameter = approximate_diameter(mesh);
         let back = BackMap::new(input);
         let far = 3.0 * self.settings.labels.tau * diameter;
         let place_mode = PlaceMode::from_env();
         let areas = bodymark_spectral::mass::lumped_mass(mesh);
         let edge = mesh.mean_edge_length();
-        let faces_of = placement::vertex_faces(mesh);
+        let faces_of = bodymark_mesh::topology::vertex_faces(&mesh.faces, n);
         // One landmark placed on a field: (surface point, its vertex-side anchor, peak).
         let place_on = |cand: &[(u32, f32)]| -> Option<(DVec3, DVec3, f64)> {
             match place_mode {
@@ -967,22 +967,6 @@ fn segment_error(e: bodymark_segment::Error) -> Error {
         bodymark_segment::Error::Mesh(m) => Error::Input(format!("segmentation: {m}")),
         other => Error::Other(format!("segmentation failed: {other}")),
     }
-}
-
-/// The one-ring of every vertex.
-fn vertex_neighbours(mesh: &Mesh) -> Vec<Vec<u32>> {
-    let mut nb = vec![Vec::new(); mesh.vertex_count()];
-    for &[a, b, c] in &mesh.faces {
-        for (x, y) in [(a, b), (b, c), (c, a)] {
-            nb[x as usize].push(y);
-            nb[y as usize].push(x);
-        }
-    }
-    for l in &mut nb {
-        l.sort_unstable();
-        l.dedup();
-    }
-    nb
 }
 
 /// Geodesic diameter estimate: two Dijkstra sweeps on the edge graph.

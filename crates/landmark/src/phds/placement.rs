@@ -181,19 +181,8 @@ pub fn place(
     })
 }
 
-/// The faces incident to each vertex.
-pub fn vertex_faces(mesh: &Mesh) -> Vec<Vec<u32>> {
-    let mut vf = vec![Vec::new(); mesh.vertex_count()];
-    for (f, face) in mesh.faces.iter().enumerate() {
-        for &v in face {
-            vf[v as usize].push(f as u32);
-        }
-    }
-    vf
-}
-
 /// The point of the faces around `support` (their incident faces, `faces_of` from
-/// [`vertex_faces`]) closest to `x`: the mode put back on the surface it came from, never on a
+/// [`bodymark_mesh::topology::vertex_faces`]) closest to `x`: the mode put back on the surface it came from, never on a
 /// nearby limb that a global closest-point query could pick.
 pub fn project_locally(
     mesh: &Mesh,
