@@ -18,6 +18,7 @@
 pub mod bvh;
 mod error;
 mod hash;
+pub mod holes;
 pub mod io;
 mod mesh;
 pub mod orient;

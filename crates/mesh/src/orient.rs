@@ -82,8 +82,8 @@ pub struct BodyFrameGuess {
 
 /// Eigen-decomposition of a symmetric 3×3 matrix by cyclic Jacobi rotations
 /// (Golub & Van Loan, *Matrix Computations*, §8.5). Eigenvalues descending, with unit
-/// eigenvectors.
-pub(crate) fn sym_eigen3(m: DMat3) -> ([f64; 3], [DVec3; 3]) {
+/// eigenvectors. The workspace's one 3×3 symmetric eigen-solver.
+pub fn sym_eigen3(m: DMat3) -> ([f64; 3], [DVec3; 3]) {
     let mut a = [
         [m.x_axis.x, m.y_axis.x, m.z_axis.x],
         [m.x_axis.y, m.y_axis.y, m.z_axis.y],

@@ -46,7 +46,7 @@ pub mod features;
 pub mod frame;
 pub mod gbdt;
 pub mod graph;
-pub mod holes;
+pub use bodymark_mesh::holes;
 pub mod max_flow;
 pub mod mrf;
 pub mod refine;

@@ -110,52 +110,16 @@ mod tests {
     }
 }
 
-/// Eigen-decomposition of a symmetric 3×3 matrix by cyclic Jacobi rotations. Returns the
-/// eigenvalues in ascending order and the matching unit eigenvectors (`vecs[k]` for `vals[k]`).
+/// Eigen-decomposition of a symmetric 3×3 matrix (the workspace's one solver,
+/// [`bodymark_mesh::orient::sym_eigen3`]). Returns the eigenvalues in ascending order and the
+/// matching unit eigenvectors (`vecs[k]` for `vals[k]`).
 pub(crate) fn symmetric_eigen3(m: [[f64; 3]; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
-    let mut a = m;
-    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]; // columns are eigenvectors
-    for _ in 0..50 {
-        let off = a[0][1].abs() + a[0][2].abs() + a[1][2].abs();
-        let diag = a[0][0].abs() + a[1][1].abs() + a[2][2].abs();
-        if off <= 1e-15 * diag || off == 0.0 {
-            break;
-        }
-        for (p, q) in [(0usize, 1usize), (0, 2), (1, 2)] {
-            if a[p][q].abs() < 1e-300 {
-                continue;
-            }
-            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-            let t = if theta == 0.0 { 1.0 } else { t };
-            let c = 1.0 / (t * t + 1.0).sqrt();
-            let s = t * c;
-            for k in 0..3 {
-                let (akp, akq) = (a[k][p], a[k][q]);
-                a[k][p] = c * akp - s * akq;
-                a[k][q] = s * akp + c * akq;
-            }
-            for k in 0..3 {
-                let (apk, aqk) = (a[p][k], a[q][k]);
-                a[p][k] = c * apk - s * aqk;
-                a[q][k] = s * apk + c * aqk;
-            }
-            for row in v.iter_mut() {
-                let (vp, vq) = (row[p], row[q]);
-                row[p] = c * vp - s * vq;
-                row[q] = s * vp + c * vq;
-            }
-        }
-    }
-    let mut idx = [0usize, 1, 2];
-    idx.sort_by(|&i, &j| a[i][i].total_cmp(&a[j][j]));
-    let vals = [a[idx[0]][idx[0]], a[idx[1]][idx[1]], a[idx[2]][idx[2]]];
-    let vecs = [
-        [v[0][idx[0]], v[1][idx[0]], v[2][idx[0]]],
-        [v[0][idx[1]], v[1][idx[1]], v[2][idx[1]]],
-        [v[0][idx[2]], v[1][idx[2]], v[2][idx[2]]],
-    ];
-    (vals, vecs)
+    let mat = bodymark_mesh::DMat3::from_cols_array_2d(&m).transpose();
+    let (vals, vecs) = bodymark_mesh::orient::sym_eigen3(mat);
+    (
+        [vals[2], vals[1], vals[0]],
+        [vecs[2].to_array(), vecs[1].to_array(), vecs[0].to_array()],
+    )
 }
 
 #[cfg(test)]

@@ -8,8 +8,10 @@
 //! as many vertices as the one outside it) and a final fan — a cheap stand-in for the
 //! minimal-area fills of Liepa (2003), "Filling holes in meshes", §3, with the same aim of
 //! roughly even triangles; the patch is the cone over the rim, not a smooth surface.
+//! [`fill_holes_fair`] then fairs the patch into a smooth surface that continues the
+//! curvature around the hole (what volumes and areas need, e.g. `bodymark measure`).
 
-use bodymark_mesh::{DVec3, Mesh};
+use crate::{DVec3, Mesh};
 use std::collections::HashMap;
 
 /// What [`fill_holes`] added.
@@ -93,6 +95,94 @@ pub fn fill_holes(mesh: &mut Mesh) -> Filled {
     }
 }
 
+/// What [`fill_holes_fair`] added: the [`Filled`] caps and their area.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FairFilled {
+    /// The caps ([`fill_holes`]).
+    pub filled: Filled,
+    /// Total area of the added faces (mesh units²).
+    pub area: f64,
+    /// The largest hole's area (mesh units²).
+    pub largest: f64,
+}
+
+/// Cap every hole like [`fill_holes`], then fair the added vertices so the patch continues the
+/// surface around it: `iterations` Jacobi steps of the bi-Laplacian (umbrella²) fairing of
+/// Kobbelt et al. (1998), "Interactive multi-resolution modeling on arbitrary meshes", §3.2
+/// (Δ²x = 0 on the patch, the real vertices held fixed). A sphere with a cap cut off gets
+/// most of its volume back (a flat cap loses it).
+pub fn fill_holes_fair(mesh: &mut Mesh, iterations: usize) -> FairFilled {
+    let filled = fill_holes(mesh);
+    let n = mesh.vertex_count();
+    let first = filled.first_vertex;
+    if n > first {
+        // Neighbours of every vertex that touches the patch (patch vertices and their rims,
+        // and the rims' one-rings, which the bi-Laplacian of a patch vertex reads).
+        let nb = crate::topology::vertex_neighbours(&mesh.faces, n);
+        let umbrella = |pos: &[DVec3], i: usize| -> DVec3 {
+            let r = &nb[i];
+            if r.is_empty() {
+                return DVec3::ZERO;
+            }
+            r.iter().map(|&j| pos[j as usize]).sum::<DVec3>() / r.len() as f64 - pos[i]
+        };
+        let mut touched: Vec<usize> = (first..n).collect();
+        for v in first..n {
+            touched.extend(nb[v].iter().map(|&j| j as usize).filter(|&j| j < first));
+        }
+        touched.sort_unstable();
+        touched.dedup();
+        let mut u = vec![DVec3::ZERO; n];
+        for _ in 0..iterations {
+            for &i in &touched {
+                u[i] = umbrella(&mesh.positions, i);
+            }
+            let mut next = mesh.positions.clone();
+            for i in first..n {
+                let r = &nb[i];
+                if r.is_empty() {
+                    continue;
+                }
+                let ni = r.len() as f64;
+                let u2 = r.iter().map(|&j| u[j as usize]).sum::<DVec3>() / ni - u[i];
+                let nu = 1.0 + r.iter().map(|&j| 1.0 / nb[j as usize].len().max(1) as f64).sum::<f64>() / ni;
+                next[i] = mesh.positions[i] - u2 / nu;
+            }
+            mesh.positions = next;
+        }
+    }
+    // Areas of the patches (faces are appended hole by hole).
+    let area: f64 = (filled.first_face..mesh.faces.len()).map(|f| mesh.face_area(f)).sum();
+    let mut largest = 0.0f64;
+    if filled.holes > 0 {
+        // Group the added faces by connected patch through their synthetic vertices.
+        let mut owner: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
+        let mut patch_area: Vec<f64> = Vec::new();
+        for f in filled.first_face..mesh.faces.len() {
+            let syn = mesh.faces[f].iter().copied().find(|&v| v as usize >= first);
+            let k = match syn.and_then(|v| owner.get(&v).copied()) {
+                Some(k) => k,
+                None => {
+                    patch_area.push(0.0);
+                    patch_area.len() - 1
+                }
+            };
+            for &v in &mesh.faces[f] {
+                if v as usize >= first {
+                    owner.insert(v, k);
+                }
+            }
+            patch_area[k] += mesh.face_area(f);
+        }
+        largest = patch_area.iter().copied().fold(0.0, f64::max);
+    }
+    FairFilled {
+        filled,
+        area,
+        largest,
+    }
+}
+
 fn cap(mesh: &mut Mesh, rim: &[u32]) {
     let centre = rim
         .iter()
@@ -144,7 +234,7 @@ fn cap(mesh: &mut Mesh, rim: &[u32]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use bodymark_mesh::shapes;
+    use crate::shapes;
 
     /// A sphere with the faces around two poles removed (two holes of different sizes).
     fn holed_sphere() -> Mesh {
@@ -175,7 +265,7 @@ mod tests {
         assert_eq!(&m.positions[..f.first_vertex], &before.positions[..]);
         assert_eq!(&m.faces[..f.first_face], &before.faces[..]);
         // Closed and consistently oriented: every half-edge has its twin exactly once.
-        let t = bodymark_mesh::topology::Topology::new(&m);
+        let t = crate::topology::Topology::new(&m);
         assert!(t.is_closed(), "still open");
         assert!(t.inconsistent_edges().is_empty());
         assert!(t.non_manifold_edges().is_empty());
@@ -197,5 +287,24 @@ mod tests {
         let n = s.vertex_count();
         assert_eq!(fill_holes(&mut s).holes, 0);
         assert_eq!(s.vertex_count(), n);
+    }
+
+    #[test]
+    fn fairing_brings_back_the_curvature_of_a_cut_sphere() {
+        let full = 4.0 / 3.0 * std::f64::consts::PI;
+        let mut cone = holed_sphere();
+        fill_holes(&mut cone);
+        let mut fair = holed_sphere();
+        let r = fill_holes_fair(&mut fair, 300);
+        let t = crate::topology::Topology::new(&fair);
+        assert!(t.is_closed() && t.inconsistent_edges().is_empty());
+        let (vc, vf) = (cone.signed_volume(), fair.signed_volume());
+        // The faired caps bulge outwards like the missing sphere caps: 40% closer to the
+        // full volume than the cones, and not past it by more than a little.
+        assert!((full - vf).abs() < 0.7 * (full - vc), "cone {vc} fair {vf} full {full}");
+        assert!(vf < 1.01 * full, "{vf}");
+        // The reported area is the area of the added faces.
+        let added: f64 = (r.filled.first_face..fair.faces.len()).map(|f| fair.face_area(f)).sum();
+        assert!((r.area - added).abs() < 1e-12 && r.largest <= r.area && r.largest > 0.5 * r.area);
     }
 }
