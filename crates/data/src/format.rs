@@ -3,6 +3,8 @@
 //! * `NAME.landmarks.json` – [`LandmarkFile`] (ground truth, or what `detect` writes).
 //! * `NAME.parts.json` – [`PartsFile`] (per-vertex body-part labels).
 //! * `dataset.json` – [`DatasetMeta`] (subjects, poses, splits, provenance).
+//! * `NAME.measurements.json` – [`MeasurementFile`] (what `measure` writes; ground truth
+//!   from `synth`).
 //!
 //! Readers check every name against the [`catalog`](crate::catalog) and name the file in
 //! their errors. Writers never overwrite a file unless asked to.
@@ -137,6 +139,121 @@ impl LandmarkFile {
     pub fn write(&self, path: &Path, overwrite: bool) -> Result<()> {
         write_json(path, self, overwrite)
     }
+}
+
+/// One measurement in a `NAME.measurements.json` file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MeasurementRecord {
+    /// Catalog name ([`crate::measurements`]).
+    pub name: String,
+    /// The value, in `unit`.
+    pub value: f64,
+    /// `mm`, `m2`, `L` or `kg`.
+    pub unit: String,
+    /// The standard it follows and how it was taken.
+    #[serde(default)]
+    pub definition: String,
+    /// The landmarks it read.
+    #[serde(default)]
+    pub landmarks: Vec<String>,
+    /// Confidence in `[0, 1]`.
+    #[serde(default = "one")]
+    pub confidence: f64,
+    /// What may be wrong with it (holes bridged, a landmark of low confidence, …).
+    #[serde(default)]
+    pub warnings: Vec<String>,
+    /// The tape or length drawn on the body, in the mesh's coordinates and units (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<Vec<[f64; 3]>>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// The content of a `NAME.measurements.json` file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct MeasurementFile {
+    /// File name of the mesh (relative to the sidecar).
+    pub mesh: String,
+    /// Units of the mesh (and of the `path`s); the values carry their own units.
+    #[serde(default)]
+    pub units: Units,
+    /// The bodymark version that measured.
+    #[serde(default)]
+    pub bodymark_version: String,
+    /// The measurements; one absent here was not taken.
+    pub measurements: Vec<MeasurementRecord>,
+    /// Free-form extra fields (landmark source, timings, warnings, …) kept on read and write.
+    #[serde(flatten)]
+    pub extra: BTreeMap<String, serde_json::Value>,
+}
+
+impl MeasurementFile {
+    /// The record named `name`, if present.
+    pub fn get(&self, name: &str) -> Option<&MeasurementRecord> {
+        self.measurements.iter().find(|m| m.name == name)
+    }
+
+    /// Check every name and unit against the measurement catalog and every value for
+    /// finiteness. `context` names the file in messages.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming the measurement.
+    pub fn check(&self, context: &Path) -> Result<()> {
+        let bad = |message: String| Error::Invalid {
+            path: context.to_path_buf(),
+            message,
+        };
+        let mut seen = std::collections::HashSet::new();
+        for m in &self.measurements {
+            let Some(def) = crate::measurements::measurement(&m.name) else {
+                return Err(bad(format!("unknown measurement '{}'", m.name)));
+            };
+            if !seen.insert(m.name.as_str()) {
+                return Err(bad(format!(
+                    "measurement '{}' appears more than once",
+                    m.name
+                )));
+            }
+            if m.unit != def.unit {
+                return Err(bad(format!(
+                    "measurement '{}' is in '{}'; bodymark writes it in '{}'",
+                    m.name, m.unit, def.unit
+                )));
+            }
+            if !m.value.is_finite() {
+                return Err(bad(format!(
+                    "measurement '{}' is not a finite number",
+                    m.name
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Read and check a `.measurements.json` file.
+    ///
+    /// # Errors
+    /// I/O, JSON, unknown names, wrong units or non-finite values, naming the file.
+    pub fn read(path: &Path) -> Result<MeasurementFile> {
+        let f: MeasurementFile = read_json(path)?;
+        f.check(path)?;
+        Ok(f)
+    }
+
+    /// Write as pretty JSON. With `overwrite == false` an existing file is an error.
+    ///
+    /// # Errors
+    /// I/O errors, or [`Error::Invalid`] when the file exists and `overwrite` is false.
+    pub fn write(&self, path: &Path, overwrite: bool) -> Result<()> {
+        write_json(path, self, overwrite)
+    }
+}
+
+/// The sidecar path `DIR/STEM.measurements.json` for a mesh path `DIR/STEM.ext`.
+pub fn measurements_path(mesh_path: &Path) -> PathBuf {
+    sidecar(mesh_path, "measurements.json")
 }
 
 /// The content of a `NAME.parts.json` file: per-vertex part labels.

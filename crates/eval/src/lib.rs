@@ -7,6 +7,7 @@ pub use error::{Error, Result};
 pub mod cv;
 pub mod evaluate;
 pub mod machine;
+pub mod measurements;
 pub mod metrics;
 pub mod plot;
 pub mod project;

@@ -127,8 +127,8 @@ pub fn fill_holes_fair(mesh: &mut Mesh, iterations: usize) -> FairFilled {
             r.iter().map(|&j| pos[j as usize]).sum::<DVec3>() / r.len() as f64 - pos[i]
         };
         let mut touched: Vec<usize> = (first..n).collect();
-        for v in first..n {
-            touched.extend(nb[v].iter().map(|&j| j as usize).filter(|&j| j < first));
+        for ring in &nb[first..n] {
+            touched.extend(ring.iter().map(|&j| j as usize).filter(|&j| j < first));
         }
         touched.sort_unstable();
         touched.dedup();
@@ -145,14 +145,20 @@ pub fn fill_holes_fair(mesh: &mut Mesh, iterations: usize) -> FairFilled {
                 }
                 let ni = r.len() as f64;
                 let u2 = r.iter().map(|&j| u[j as usize]).sum::<DVec3>() / ni - u[i];
-                let nu = 1.0 + r.iter().map(|&j| 1.0 / nb[j as usize].len().max(1) as f64).sum::<f64>() / ni;
+                let nu = 1.0
+                    + r.iter()
+                        .map(|&j| 1.0 / nb[j as usize].len().max(1) as f64)
+                        .sum::<f64>()
+                        / ni;
                 next[i] = mesh.positions[i] - u2 / nu;
             }
             mesh.positions = next;
         }
     }
     // Areas of the patches (faces are appended hole by hole).
-    let area: f64 = (filled.first_face..mesh.faces.len()).map(|f| mesh.face_area(f)).sum();
+    let area: f64 = (filled.first_face..mesh.faces.len())
+        .map(|f| mesh.face_area(f))
+        .sum();
     let mut largest = 0.0f64;
     if filled.holes > 0 {
         // Group the added faces by connected patch through their synthetic vertices.
@@ -301,10 +307,15 @@ mod tests {
         let (vc, vf) = (cone.signed_volume(), fair.signed_volume());
         // The faired caps bulge outwards like the missing sphere caps: 40% closer to the
         // full volume than the cones, and not past it by more than a little.
-        assert!((full - vf).abs() < 0.7 * (full - vc), "cone {vc} fair {vf} full {full}");
+        assert!(
+            (full - vf).abs() < 0.7 * (full - vc),
+            "cone {vc} fair {vf} full {full}"
+        );
         assert!(vf < 1.01 * full, "{vf}");
         // The reported area is the area of the added faces.
-        let added: f64 = (r.filled.first_face..fair.faces.len()).map(|f| fair.face_area(f)).sum();
+        let added: f64 = (r.filled.first_face..fair.faces.len())
+            .map(|f| fair.face_area(f))
+            .sum();
         assert!((r.area - added).abs() < 1e-12 && r.largest <= r.area && r.largest > 0.5 * r.area);
     }
 }

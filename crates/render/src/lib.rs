@@ -66,7 +66,7 @@ pub use image::Image;
 pub use markers::{
     markers_from_landmarks, markers_from_landmarks_styled, Marker, MarkerStyle, Occluded,
 };
-pub use renderer::{RenderOptions, Renderer};
+pub use renderer::{Polyline, RenderOptions, Renderer};
 pub use shading::Shading;
 
 use bodymark_mesh::Mesh;

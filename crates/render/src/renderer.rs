@@ -17,6 +17,17 @@ use rayon::prelude::*;
 use std::collections::HashMap;
 
 /// How to draw a picture. Sizes are per view; the picture is the views side by side, with
+/// A line on the body for [`Renderer::render_with_polylines`] (a tape, a ruler).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polyline {
+    /// Points in the mesh's coordinates.
+    pub points: Vec<DVec3>,
+    /// Whether the last point joins the first.
+    pub closed: bool,
+    /// Colour.
+    pub color: [u8; 3],
+}
+
 /// the title above and the legend below.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderOptions {
@@ -484,8 +495,44 @@ impl Renderer {
         self.render_with_labels(markers).map(|(im, _)| im)
     }
 
+    /// [`Renderer::render`] with polylines drawn on the surface first (tapes and rulers of
+    /// `bodymark measure`): solid where visible, faint where the body hides them. Markers
+    /// (e.g. one per polyline, labelled with its name) are drawn over them.
+    ///
+    /// # Errors
+    /// As [`Renderer::render`].
+    pub fn render_with_polylines(&self, markers: &[Marker], lines: &[Polyline]) -> Result<Image> {
+        self.render_inner(markers, lines).map(|(im, _)| im)
+    }
+
     /// [`Renderer::render`] that also returns the placed label boxes (picture pixels).
     pub(crate) fn render_with_labels(&self, markers: &[Marker]) -> Result<(Image, Vec<Rect>)> {
+        self.render_inner(markers, &[])
+    }
+
+    fn draw_polylines(&self, img: &mut Image, panel: &Panel, lines: &[Polyline]) {
+        let width = (self.text * 0.22).max(1.5);
+        for l in lines {
+            let n = l.points.len();
+            if n < 2 {
+                continue;
+            }
+            let segs = if l.closed { n } else { n - 1 };
+            for k in 0..segs {
+                let (a, b) = (l.points[k], l.points[(k + 1) % n]);
+                if !(a.is_finite() && b.is_finite()) {
+                    continue;
+                }
+                let (qa, qb) = (panel.camera.project(a), panel.camera.project(b));
+                let mid = panel.camera.project((a + b) / 2.0);
+                let seen = self.visible_in(panel, mid).unwrap_or(false);
+                let alpha = if seen { 0.95 } else { 0.25 };
+                crate::draw::line(img, [qa[0], qa[1]], [qb[0], qb[1]], width, l.color, alpha);
+            }
+        }
+    }
+
+    fn render_inner(&self, markers: &[Marker], lines: &[Polyline]) -> Result<(Image, Vec<Rect>)> {
         for (index, m) in markers.iter().enumerate() {
             if !m.position.is_finite() {
                 return Err(Error::MarkerPosition {
@@ -501,6 +548,7 @@ impl Renderer {
         let mut images = Vec::with_capacity(self.panels.len());
         for (k, panel) in self.panels.iter().enumerate() {
             let mut img = panel.base.clone();
+            self.draw_polylines(&mut img, panel, lines);
             let stats = self.draw_markers(&mut img, panel, markers, &mut label_boxes, k);
             any_hidden |= stats.0;
             any_error_line |= stats.1;

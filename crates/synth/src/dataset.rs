@@ -1,5 +1,6 @@
 //! Writing a dataset directory in the format of `docs/evaluation.md`: `STEM.ply`,
-//! `STEM.landmarks.json`, `STEM.parts.json` (parts14), `STEM.parts17.json` and one
+//! `STEM.landmarks.json`, `STEM.parts.json` (parts14), `STEM.parts17.json`,
+//! `STEM.measurements.json` (the true measurements) and one
 //! `dataset.json` with the subject, phenotype, pose and augmentation of every sample.
 
 use crate::generator::{joints_map, Generator, SynthSample};
@@ -78,12 +79,28 @@ pub fn write_sample(dir: &Path, s: &SynthSample, force: bool) -> Result<()> {
         labels: s.parts14.clone(),
     }
     .write(&dir.join(format!("{st}.parts.json")), force)?;
+    let mesh_name_m = mesh_name.clone();
     PartsFile {
         mesh: mesh_name,
         parts: PARTS17.iter().map(|p| p.to_string()).collect(),
         labels: s.parts17.clone(),
     }
     .write(&dir.join(format!("{st}.parts17.json")), force)?;
+    if !s.measurements.is_empty() {
+        bodymark_data::format::MeasurementFile {
+            mesh: mesh_name_m,
+            units: s.units,
+            bodymark_version: env!("CARGO_PKG_VERSION").to_string(),
+            measurements: s.measurements.clone(),
+            extra: BTreeMap::from([(
+                "source".to_string(),
+                serde_json::json!(
+                    "ground truth: the clean, closed, full-resolution body before augmentation"
+                ),
+            )]),
+        }
+        .write(&dir.join(format!("{st}.measurements.json")), force)?;
+    }
     Ok(())
 }
 

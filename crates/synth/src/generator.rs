@@ -193,6 +193,10 @@ pub struct SynthSample {
     pub mesh: Mesh,
     /// Landmarks on `mesh`: name, surface point, position (`mesh.point_at(point)`).
     pub landmarks: Vec<(&'static str, SurfacePoint, DVec3)>,
+    /// The body's true measurements (`bodymark_measure` on the clean, closed,
+    /// full-resolution body before any augmentation, with its true landmarks, parts and
+    /// skeleton frame); empty when they could not be taken.
+    pub measurements: Vec<bodymark_data::format::MeasurementRecord>,
     /// `parts14` label of every vertex (index into `catalog::PARTS14`, −1 = none).
     pub parts14: Vec<i32>,
     /// `parts8` labels.
@@ -221,10 +225,7 @@ impl SynthSample {
     pub fn torso_frame(&self) -> Option<(DVec3, DVec3)> {
         let (hl, hr) = (self.joint("upperleg01.L")?, self.joint("upperleg01.R")?);
         let (sl, sr) = (self.joint("upperarm01.L")?, self.joint("upperarm01.R")?);
-        let up = ((sl + sr) / 2.0 - (hl + hr) / 2.0).try_normalize()?;
-        let left = hl - hr;
-        let left = (left - up * left.dot(up)).try_normalize()?;
-        Some((up, left.cross(up)))
+        torso_frame_of(hl, hr, sl, sr)
     }
 }
 
@@ -397,6 +398,7 @@ impl<'m> Generator<'m> {
             .iter()
             .map(|l| (l.name, l.point, body.point_at(&l.point)))
             .collect();
+        let measurements = self.true_measurements(&body, &lms, &heads);
         let mut mesh = body.clone();
         let mut p17 = self.parts17.clone();
 
@@ -505,6 +507,7 @@ impl<'m> Generator<'m> {
         Ok(SynthSample {
             mesh,
             landmarks,
+            measurements,
             parts14,
             parts8,
             parts17: p17,
@@ -525,6 +528,78 @@ impl<'m> Generator<'m> {
             },
         })
     }
+}
+
+impl Generator<'_> {
+    /// The true measurements of a posed body on the template topology (metres, z up): its
+    /// landmarks, its template parts and the skeleton's torso frame.
+    fn true_measurements(
+        &self,
+        body: &Mesh,
+        lms: &[(&'static str, SurfacePoint, DVec3)],
+        heads: &[DVec3],
+    ) -> Vec<bodymark_data::format::MeasurementRecord> {
+        let m = self.model;
+        let joint = |b: &str| m.rig.index(b).map(|j| heads[j]);
+        let (Some(hl), Some(hr), Some(sl), Some(sr)) = (
+            joint("upperleg01.L"),
+            joint("upperleg01.R"),
+            joint("upperarm01.L"),
+            joint("upperarm01.R"),
+        ) else {
+            return Vec::new();
+        };
+        let Some((up, front)) = torso_frame_of(hl, hr, sl, sr) else {
+            return Vec::new();
+        };
+        let parts14 = to_parts14(&self.parts17);
+        let landmarks: Vec<bodymark_measure::InputLandmark> = lms
+            .iter()
+            .map(|(n, _, x)| bodymark_measure::InputLandmark {
+                name: n.to_string(),
+                position: *x,
+                confidence: 1.0,
+            })
+            .collect();
+        let input = bodymark_measure::BodyInput {
+            mesh: body,
+            mm_per_unit: 1000.0,
+            up,
+            front,
+            parts14: &parts14,
+            landmarks: &landmarks,
+        };
+        match bodymark_measure::measure(&input, &bodymark_measure::MeasureOptions::default()) {
+            Ok(sheet) => sheet
+                .measurements
+                .iter()
+                .map(|x| bodymark_data::format::MeasurementRecord {
+                    name: x.def.name.to_string(),
+                    value: x.value,
+                    unit: x.def.unit.to_string(),
+                    definition: x.def.definition(),
+                    landmarks: x.def.landmarks.iter().map(|s| s.to_string()).collect(),
+                    confidence: 1.0,
+                    warnings: Vec::new(),
+                    path: None,
+                })
+                .collect(),
+            Err(e) => {
+                log::warn!("true measurements not taken: {e}");
+                Vec::new()
+            }
+        }
+    }
+}
+
+/// The torso frame of paper 000 §3.2 from the hip and shoulder joints: `up` from the hips'
+/// middle to the shoulders' middle, `left` along the hips made orthogonal to `up`, `front =
+/// left × up`. Returns `(up, front)`.
+fn torso_frame_of(hl: DVec3, hr: DVec3, sl: DVec3, sr: DVec3) -> Option<(DVec3, DVec3)> {
+    let up = ((sl + sr) / 2.0 - (hl + hr) / 2.0).try_normalize()?;
+    let left = hl - hr;
+    let left = (left - up * left.dot(up)).try_normalize()?;
+    Some((up, left.cross(up)))
 }
 
 /// The face of `mesh` with exactly these corners in this order.

@@ -53,6 +53,59 @@ pub struct Args {
     /// Replace a report that exists in --report.
     #[arg(long)]
     pub force: bool,
+    /// Score measurements instead of landmarks: every STEM.measurements.json of --pred
+    /// (from `bodymark measure`) against the one of the same stem in --truth (from
+    /// `bodymark synth`); writes measurements.md, measurements.json and per_measurement.csv.
+    #[arg(long)]
+    pub measurements: bool,
+}
+
+/// `eval --measurements`.
+fn run_measurements(args: &Args, g: &Global) -> anyhow::Result<()> {
+    std::fs::create_dir_all(&args.report)
+        .with_context(|| format!("creating {}", args.report.display()))?;
+    let mut md = String::new();
+    let mut all = Vec::new();
+    for (k, pred) in args.pred.iter().enumerate() {
+        let r = bodymark_eval::measurements::score_measurements(&args.truth, pred)?;
+        let label = args
+            .label
+            .get(k)
+            .cloned()
+            .unwrap_or_else(|| pred.display().to_string());
+        let title = args
+            .title
+            .clone()
+            .unwrap_or_else(|| "Measurements".to_string());
+        md.push_str(&r.markdown(&format!("{title}: {label}")));
+        md.push_str(&format!("\nCommand: `{}`\n\n", command_line()));
+        let (ok, n) = r.mae_within();
+        if !g.quiet {
+            outln!(
+                "{label}: {ok} of {n} measurements within their allowable error (mean absolute error), {} samples{}",
+                r.samples,
+                if r.missing.is_empty() { String::new() } else { format!(", {} not measured", r.missing.len()) }
+            );
+        }
+        let csv_name = if args.pred.len() == 1 {
+            "per_measurement.csv".to_string()
+        } else {
+            format!("per_measurement_{k}.csv")
+        };
+        bodymark_data::format::write_bytes(
+            &args.report.join(csv_name),
+            r.csv().as_bytes(),
+            args.force,
+        )?;
+        all.push(r);
+    }
+    bodymark_data::format::write_bytes(
+        &args.report.join("measurements.md"),
+        md.as_bytes(),
+        args.force,
+    )?;
+    bodymark_data::format::write_json(&args.report.join("measurements.json"), &all, args.force)?;
+    Ok(())
 }
 
 /// The command line as typed, for reports (arguments with spaces or quotes are quoted).
@@ -175,6 +228,9 @@ pub(crate) fn write_report(r: &Report, dir: &Path, force: bool, g: &Global) -> a
 
 /// Run `bodymark eval`.
 pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
+    if args.measurements {
+        return run_measurements(&args, g);
+    }
     if !args.label.is_empty() && args.label.len() != args.pred.len() {
         bail!(
             "{} --label for {} --pred: give one label per prediction directory, in order",

@@ -10,6 +10,13 @@ pub struct Args {
     /// refines its prediction by that definition, the rule it applies).
     #[arg(long)]
     pub landmarks: bool,
+    /// Also list every measurement of `bodymark measure`: unit, standard, how it is taken and
+    /// its allowable error (Markdown table with --markdown).
+    #[arg(long)]
+    pub measurements: bool,
+    /// Print the measurement list as the Markdown table of docs/measurements.md.
+    #[arg(long, requires = "measurements")]
+    pub markdown: bool,
 }
 
 /// Run `bodymark methods`.
@@ -34,6 +41,45 @@ pub fn run(args: Args, _g: &Global) -> anyhow::Result<()> {
             outln!("  {:<16} {}", d.name, d.definition);
             if let Some(r) = d.refinement {
                 outln!("  {:<16} phds refinement: {r}", "");
+            }
+        }
+    }
+    if args.measurements {
+        use bodymark_data::measurements::{Tolerance, MEASUREMENTS};
+        let tol = |t: Tolerance, unit: &str| match t {
+            Tolerance::Absolute(a) => format!("{a} {unit}"),
+            Tolerance::Relative(r) => format!("{}%", 100.0 * r),
+        };
+        if args.markdown {
+            outln!("| Measurement | Unit | Standard | How bodymark takes it | Landmarks | Allowable error |");
+            outln!("|---|---|---|---|---|---|");
+            for m in MEASUREMENTS {
+                outln!(
+                    "| `{}` | {} | {} | {} | {} | {} ({}) |",
+                    m.name,
+                    m.unit,
+                    m.standard,
+                    m.method,
+                    m.landmarks.join(", "),
+                    tol(m.tolerance, m.unit),
+                    m.tolerance_source
+                );
+            }
+        } else {
+            outln!("measurements:");
+            for m in MEASUREMENTS {
+                outln!(
+                    "  {:<20} {:<3} {} — {}",
+                    m.name,
+                    m.unit,
+                    m.standard,
+                    m.method
+                );
+                outln!(
+                    "  {:<20}     allowable error {}",
+                    "",
+                    tol(m.tolerance, m.unit)
+                );
             }
         }
     }

@@ -15,6 +15,7 @@ pub mod eigen;
 pub mod eval;
 pub mod geodesic;
 pub mod info;
+pub mod measure;
 pub mod methods;
 pub mod render;
 pub mod segment;

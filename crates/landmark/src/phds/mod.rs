@@ -79,6 +79,15 @@ pub static DEFAULT_MODEL: &[u8] = include_bytes!("../../models/phds-default.bmmo
 /// # Errors
 /// [`Error::Model`] if the embedded bytes do not decode (a build problem).
 pub fn builtin() -> Result<Box<dyn Landmarker>> {
+    builtin_phds().map(|p| Box::new(p) as Box<dyn Landmarker>)
+}
+
+/// The embedded default model as the concrete [`Phds`] (for
+/// [`Phds::predict_with_segmentation`]), decoded once per process.
+///
+/// # Errors
+/// [`Error::Model`] if the embedded bytes do not decode (a build problem).
+pub fn builtin_phds() -> Result<Phds> {
     static CACHE: std::sync::OnceLock<std::result::Result<Phds, String>> =
         std::sync::OnceLock::new();
     let r = CACHE.get_or_init(|| {
@@ -87,7 +96,7 @@ pub fn builtin() -> Result<Box<dyn Landmarker>> {
             .map_err(|e| e.to_string())
     });
     match r {
-        Ok(p) => Ok(Box::new(p.clone())),
+        Ok(p) => Ok(p.clone()),
         Err(m) => Err(Error::Model {
             path: "<embedded phds>".into(),
             message: m.clone(),
@@ -1002,6 +1011,41 @@ impl Landmarker for Phds {
     /// The segmenter runs on this model's working mesh and hands back its Laplace–Beltrami
     /// eigenpairs, so they are computed once for both.
     fn predict(&self, mesh: &Mesh) -> Result<Prediction> {
+        self.predict_with_segmentation(mesh).map(|(p, _)| p)
+    }
+
+    fn to_model(&self) -> Result<ModelFile> {
+        let payload = encode_payload(&Payload {
+            settings: self.settings.clone(),
+            training: self.training.clone(),
+            regressors: self.regressors.clone(),
+        })?;
+        let names: Vec<&str> = self.regressors.iter().map(|r| r.name.as_str()).collect();
+        let settings = serde_json::to_value(&self.settings)
+            .map_err(|e| Error::Other(format!("encoding settings: {e}")))?;
+        Ok(ModelFile::new(
+            METHOD,
+            METHOD_VERSION,
+            &names,
+            self.training.clone(),
+            settings,
+            payload,
+        ))
+    }
+}
+
+impl Phds {
+    /// [`Landmarker::predict`], also handing back the segmentation it ran on its working mesh
+    /// (labels on the working mesh's vertices, `seg.working.mesh`; the frame in the input's
+    /// coordinates), so that callers that need the segments or the frame as well (`bodymark
+    /// measure`) do not segment the body a second time.
+    ///
+    /// # Errors
+    /// As [`Landmarker::predict`].
+    pub fn predict_with_segmentation(
+        &self,
+        mesh: &Mesh,
+    ) -> Result<(Prediction, bodymark_segment::Segmentation)> {
         let t = Instant::now();
         let mut segmenter = bodymark_segment::Segmenter::default_model()
             .map_err(|e| Error::Other(format!("the embedded segmenter: {e}")))?;
@@ -1047,25 +1091,7 @@ impl Landmarker for Phds {
                 p.timings = timings;
                 p
             });
-        self.fold_segmentation(pred, &seg, segment_s)
-    }
-
-    fn to_model(&self) -> Result<ModelFile> {
-        let payload = encode_payload(&Payload {
-            settings: self.settings.clone(),
-            training: self.training.clone(),
-            regressors: self.regressors.clone(),
-        })?;
-        let names: Vec<&str> = self.regressors.iter().map(|r| r.name.as_str()).collect();
-        let settings = serde_json::to_value(&self.settings)
-            .map_err(|e| Error::Other(format!("encoding settings: {e}")))?;
-        Ok(ModelFile::new(
-            METHOD,
-            METHOD_VERSION,
-            &names,
-            self.training.clone(),
-            settings,
-            payload,
-        ))
+        let pred = self.fold_segmentation(pred, &seg, segment_s)?;
+        Ok((pred, seg))
     }
 }

@@ -1,0 +1,283 @@
+//! Scoring measured bodies against their true measurements (`bodymark eval --measurements`):
+//! per measurement, the mean absolute error, bias, spread and worst error over the samples,
+//! and the share of samples within the allowable error of ISO 20685-1 (as the measurement
+//! catalog, [`bodymark_data::measurements`], gives it).
+
+use crate::{Error, Result};
+use bodymark_data::format::MeasurementFile;
+use bodymark_data::measurements::{measurement, Tolerance, MEASUREMENTS};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The scores of one measurement.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MeasurementScore {
+    /// Catalog name.
+    pub name: String,
+    /// Unit of the errors.
+    pub unit: String,
+    /// Samples with both a true and a measured value.
+    pub n: usize,
+    /// Mean absolute error.
+    pub mae: f64,
+    /// Mean signed error (measured − true).
+    pub bias: f64,
+    /// Standard deviation of the signed error.
+    pub sd: f64,
+    /// Largest absolute error.
+    pub max_abs: f64,
+    /// Mean true value.
+    pub mean_truth: f64,
+    /// The allowable error, in `unit` (relative ones at the mean true value).
+    pub allowable: f64,
+    /// Where the allowable error comes from.
+    pub allowable_source: String,
+    /// Share of samples whose error is within the allowable error.
+    pub within_share: f64,
+    /// Whether the mean absolute error is within the allowable error.
+    pub mae_within: bool,
+}
+
+/// What [`score_measurements`] found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MeasurementReport {
+    /// The ground-truth directory.
+    pub truth: PathBuf,
+    /// The measured directory.
+    pub pred: PathBuf,
+    /// Samples with true measurements.
+    pub samples: usize,
+    /// Samples without a measured file (stems).
+    pub missing: Vec<String>,
+    /// Per measurement, in catalog order.
+    pub rows: Vec<MeasurementScore>,
+}
+
+impl MeasurementReport {
+    /// Measurements whose mean absolute error is within the allowable error, and how many
+    /// were scored.
+    pub fn mae_within(&self) -> (usize, usize) {
+        (
+            self.rows.iter().filter(|r| r.mae_within).count(),
+            self.rows.len(),
+        )
+    }
+
+    /// The report as Markdown.
+    pub fn markdown(&self, title: &str) -> String {
+        let (ok, all) = self.mae_within();
+        let mut s = format!(
+            "# {title}\n\nTruth: `{}` ({} samples); measured: `{}`{}.\n\n\
+             **{ok} of {all} measurements** have a mean absolute error within their allowable error \
+             (ISO 20685-1; see `docs/measurements.md`).\n\n\
+             | Measurement | n | MAE | bias | SD | max | allowable | within | MAE ok |\n\
+             |---|---|---|---|---|---|---|---|---|\n",
+            self.truth.display(),
+            self.samples,
+            self.pred.display(),
+            if self.missing.is_empty() {
+                String::new()
+            } else {
+                format!(", {} without measurements", self.missing.len())
+            }
+        );
+        for r in &self.rows {
+            s.push_str(&format!(
+                "| {} | {} | {:.2} {u} | {:+.2} | {:.2} | {:.2} | {:.2} {u} | {:.0}% | {} |\n",
+                r.name,
+                r.n,
+                r.mae,
+                r.bias,
+                r.sd,
+                r.max_abs,
+                r.allowable,
+                100.0 * r.within_share,
+                if r.mae_within { "yes" } else { "**no**" },
+                u = r.unit
+            ));
+        }
+        s
+    }
+
+    /// The per-measurement table as CSV.
+    pub fn csv(&self) -> String {
+        let mut s = String::from(
+            "name,unit,n,mae,bias,sd,max_abs,mean_truth,allowable,within_share,mae_within\n",
+        );
+        for r in &self.rows {
+            s.push_str(&format!(
+                "{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{}\n",
+                r.name,
+                r.unit,
+                r.n,
+                r.mae,
+                r.bias,
+                r.sd,
+                r.max_abs,
+                r.mean_truth,
+                r.allowable,
+                r.within_share,
+                r.mae_within
+            ));
+        }
+        s
+    }
+}
+
+fn stems(dir: &Path) -> Result<Vec<(String, PathBuf)>> {
+    let rd = std::fs::read_dir(dir).map_err(|source| Error::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let mut out: Vec<(String, PathBuf)> = rd
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            name.strip_suffix(".measurements.json")
+                .map(|s| (s.to_string(), e.path()))
+        })
+        .collect();
+    out.sort();
+    Ok(out)
+}
+
+/// Score every `STEM.measurements.json` of `pred` against the one of the same stem in
+/// `truth`.
+///
+/// # Errors
+/// I/O or malformed files (named), or a truth directory without measurement files.
+pub fn score_measurements(truth: &Path, pred: &Path) -> Result<MeasurementReport> {
+    let t = stems(truth)?;
+    if t.is_empty() {
+        return Err(Error::Report {
+            path: truth.to_path_buf(),
+            message: "no STEM.measurements.json here: make ground truth with `bodymark synth`, or measure the reference bodies".into(),
+        });
+    }
+    let read = |p: &Path| {
+        MeasurementFile::read(p).map_err(|e| Error::Report {
+            path: p.to_path_buf(),
+            message: e.to_string(),
+        })
+    };
+    let mut errors: BTreeMap<&'static str, Vec<(f64, f64)>> = BTreeMap::new();
+    let mut missing = Vec::new();
+    for (stem, tp) in &t {
+        let pp = pred.join(format!("{stem}.measurements.json"));
+        if !pp.exists() {
+            missing.push(stem.clone());
+            continue;
+        }
+        let (tf, pf) = (read(tp)?, read(&pp)?);
+        for tm in &tf.measurements {
+            let Some(def) = measurement(&tm.name) else {
+                continue;
+            };
+            if let Some(pm) = pf.get(&tm.name) {
+                errors
+                    .entry(def.name)
+                    .or_default()
+                    .push((pm.value - tm.value, tm.value));
+            }
+        }
+    }
+    let mut rows = Vec::new();
+    for def in MEASUREMENTS {
+        let Some(e) = errors.get(def.name) else {
+            continue;
+        };
+        let n = e.len() as f64;
+        let mae = e.iter().map(|x| x.0.abs()).sum::<f64>() / n;
+        let bias = e.iter().map(|x| x.0).sum::<f64>() / n;
+        let sd = (e.iter().map(|x| (x.0 - bias).powi(2)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
+        let max_abs = e.iter().map(|x| x.0.abs()).fold(0.0, f64::max);
+        let mean_truth = e.iter().map(|x| x.1).sum::<f64>() / n;
+        let within = e.iter().filter(|x| def.within(x.0, x.1)).count() as f64 / n;
+        let allowable = match def.tolerance {
+            Tolerance::Absolute(a) => a,
+            Tolerance::Relative(r) => r * mean_truth.abs(),
+        };
+        rows.push(MeasurementScore {
+            name: def.name.to_string(),
+            unit: def.unit.to_string(),
+            n: e.len(),
+            mae,
+            bias,
+            sd,
+            max_abs,
+            mean_truth,
+            allowable,
+            allowable_source: def.tolerance_source.to_string(),
+            within_share: within,
+            mae_within: mae <= allowable,
+        });
+    }
+    Ok(MeasurementReport {
+        truth: truth.to_path_buf(),
+        pred: pred.to_path_buf(),
+        samples: t.len(),
+        missing,
+        rows,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bodymark_data::format::MeasurementRecord;
+
+    fn file(values: &[(&str, f64)]) -> MeasurementFile {
+        MeasurementFile {
+            mesh: "m.ply".into(),
+            measurements: values
+                .iter()
+                .map(|(n, v)| MeasurementRecord {
+                    name: n.to_string(),
+                    value: *v,
+                    unit: measurement(n).unwrap().unit.to_string(),
+                    definition: String::new(),
+                    landmarks: Vec::new(),
+                    confidence: 1.0,
+                    warnings: Vec::new(),
+                    path: None,
+                })
+                .collect(),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn errors_and_allowable_shares_are_per_measurement() {
+        let t = tempfile::tempdir().unwrap();
+        let p = tempfile::tempdir().unwrap();
+        // stature errors +2 and -6 mm (allowable 4): MAE 4 → within, one of two within
+        file(&[("stature", 1700.0), ("body_volume", 70.0)])
+            .write(&t.path().join("a.measurements.json"), false)
+            .unwrap();
+        file(&[("stature", 1702.0), ("body_volume", 70.5)])
+            .write(&p.path().join("a.measurements.json"), false)
+            .unwrap();
+        file(&[("stature", 1800.0), ("body_volume", 80.0)])
+            .write(&t.path().join("b.measurements.json"), false)
+            .unwrap();
+        file(&[("stature", 1794.0), ("body_volume", 81.5)])
+            .write(&p.path().join("b.measurements.json"), false)
+            .unwrap();
+        file(&[("stature", 1600.0)])
+            .write(&t.path().join("c.measurements.json"), false)
+            .unwrap();
+        let r = score_measurements(t.path(), p.path()).unwrap();
+        assert_eq!(r.samples, 3);
+        assert_eq!(r.missing, vec!["c".to_string()]);
+        let s = &r.rows[0];
+        assert_eq!(s.name, "stature");
+        assert!((s.mae - 4.0).abs() < 1e-9 && (s.bias + 2.0).abs() < 1e-9 && s.mae_within);
+        assert!((s.within_share - 0.5).abs() < 1e-12);
+        let v = r.rows.iter().find(|x| x.name == "body_volume").unwrap();
+        // errors 0.5 L (0.71%) and 1.5 L (1.9%): MAE 1.0 L against 1% of 75 L
+        assert!((v.mae - 1.0).abs() < 1e-9 && !v.mae_within && (v.allowable - 0.75).abs() < 1e-9);
+        assert_eq!(r.mae_within(), (1, 2));
+        assert!(r.markdown("x").contains("**1 of 2 measurements**"));
+    }
+}

@@ -1,0 +1,1133 @@
+//! Anthropometric measurements of a body surface (issue 15): heights, tape-measure girths,
+//! breadths, depths, surface lengths, volume, area and segment volumes, by the definitions of
+//! ISO 8559-1:2017 and ISO 7250-1:2017 listed in [`bodymark_data::measurements`].
+//!
+//! [`measure`] takes a [`BodyInput`] — a mesh in any units and orientation, its body frame
+//! (up and front), the `parts14` label of every vertex and the catalog landmarks — and
+//! returns a [`Sheet`] of [`Measurement`]s in mm, m², L and kg, each with the path a tape or
+//! ruler follows on the body (for pictures and viewers), a confidence and warnings.
+//!
+//! How the geometry is done:
+//! * a **girth** is the perimeter of the planar convex hull of a plane section
+//!   ([`section`], [`hull`]) — what a taut tape measures — taken in that plane, so tilted
+//!   sections (a limb's own axis, the neck) are measured in their own plane; the section is
+//!   restricted to the faces of the right segments (one thigh, the torso without the arms);
+//! * a **height** is measured along the body frame's up axis from the floor (the body's
+//!   lowest point);
+//! * a **surface length** is the taut string over the section polyline in a plane;
+//! * **volume and area** are those of the surface closed by faired patches over its holes
+//!   ([`bodymark_mesh::holes::fill_holes_fair`]); segment volumes close each segment with
+//!   caps over its boundaries ([`volume`]).
+//!
+//! The crate knows nothing of how the landmarks, labels or frame were found: `bodymark
+//! measure` takes them from the detector and segmenter, `bodymark synth` from the body model
+//! (its ground truth), so a measured scan and its true body are measured the same way.
+
+// Index loops mirror the geometry they implement.
+#![allow(clippy::needless_range_loop)]
+
+pub mod hull;
+pub mod section;
+pub mod volume;
+
+use bodymark_data::measurements::{
+    measurement, segment_volume_name, MeasurementDef, BODY_DENSITY_KG_PER_L,
+};
+use bodymark_mesh::{DVec3, Mesh};
+use section::{Piece, Plane};
+use std::collections::BTreeMap;
+
+/// Errors of [`measure`].
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The input cannot be measured (and why).
+    #[error("{0}")]
+    Input(String),
+}
+
+/// `Result` with [`Error`].
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// A landmark as [`measure`] reads it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputLandmark {
+    /// Catalog name.
+    pub name: String,
+    /// Position in the mesh's coordinates.
+    pub position: DVec3,
+    /// Confidence in `[0, 1]` (1 for ground truth).
+    pub confidence: f64,
+}
+
+/// What is measured.
+#[derive(Debug, Clone, Copy)]
+pub struct BodyInput<'a> {
+    /// The body surface, in its own coordinates and units.
+    pub mesh: &'a Mesh,
+    /// Millimetres per mesh unit (1000 for metres).
+    pub mm_per_unit: f64,
+    /// The body's up direction (feet to head).
+    pub up: DVec3,
+    /// The direction the body faces (need not be exactly perpendicular to `up`).
+    pub front: DVec3,
+    /// `parts14` label of every vertex (`-1` = none).
+    pub parts14: &'a [i32],
+    /// The landmarks.
+    pub landmarks: &'a [InputLandmark],
+}
+
+/// Options of [`measure`].
+#[derive(Debug, Clone)]
+pub struct MeasureOptions {
+    /// Fairing iterations of the hole patches before volume and area.
+    pub fill_iterations: usize,
+    /// Only these measurements (`None`: all).
+    pub only: Option<Vec<String>>,
+}
+
+impl Default for MeasureOptions {
+    fn default() -> Self {
+        MeasureOptions {
+            fill_iterations: 200,
+            only: None,
+        }
+    }
+}
+
+/// One measurement taken.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measurement {
+    /// Its catalog entry.
+    pub def: &'static MeasurementDef,
+    /// Value in `def.unit`.
+    pub value: f64,
+    /// Confidence in `[0, 1]`: the lowest confidence of the landmarks it reads, lowered when
+    /// the tape bridges gaps.
+    pub confidence: f64,
+    /// What may be wrong with it.
+    pub warnings: Vec<String>,
+    /// The tape or ruler on the body, in the mesh's coordinates (empty for volumes).
+    pub path: Vec<DVec3>,
+    /// Whether `path` is a closed loop.
+    pub closed: bool,
+}
+
+/// What [`measure`] returns.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Sheet {
+    /// The measurements taken, in catalog order.
+    pub measurements: Vec<Measurement>,
+    /// Measurements not taken and other notes for the user.
+    pub warnings: Vec<String>,
+    /// Holes filled before volume and area.
+    pub holes_filled: usize,
+    /// Their area, m².
+    pub filled_area_m2: f64,
+}
+
+impl Sheet {
+    /// The measurement named `name`.
+    pub fn get(&self, name: &str) -> Option<&Measurement> {
+        self.measurements.iter().find(|m| m.def.name == name)
+    }
+}
+
+// parts14 indices (bodymark_data::catalog::PARTS14)
+const HEAD: i32 = 0;
+const TORSO: i32 = 1;
+const UPPER_ARM: [i32; 2] = [2, 3];
+const FOREARM: [i32; 2] = [4, 5];
+const HAND: [i32; 2] = [6, 7];
+const THIGH: [i32; 2] = [8, 9];
+const SHANK: [i32; 2] = [10, 11];
+
+/// A tape laid around a plane section: what [`girth`] returns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tape {
+    /// Length of the tape (the perimeter of the section's convex hull in its plane).
+    pub length: f64,
+    /// The hull's corners in order around the loop, in the mesh's coordinates.
+    pub corners: Vec<DVec3>,
+    /// Length of the hull edges that span gaps between section points (holes, hollows,
+    /// other segments) rather than following the surface.
+    pub bridged: f64,
+}
+
+/// The tape-measure girth of the section of the faces for which `keep(face)` holds by
+/// `plane`, over the section pieces that come within `radius` of `anchor`: the perimeter of
+/// their points' convex hull in the plane. `None` when no piece comes near enough or the
+/// pieces are degenerate (fewer than three points off a line).
+pub fn girth(
+    positions: &[DVec3],
+    faces: &[[u32; 3]],
+    keep: impl Fn(usize) -> bool,
+    plane: &Plane,
+    anchor: DVec3,
+    radius: f64,
+) -> Option<Tape> {
+    let pieces = section::section(positions, faces, keep, plane);
+    let near: Vec<&Piece> = pieces
+        .iter()
+        .filter(|pc| pc.points.iter().any(|p| (*p - anchor).length() <= radius))
+        .collect();
+    if near.is_empty() {
+        return None;
+    }
+    let (u, v) = plane.basis(DVec3::X);
+    let mut pts3 = Vec::new();
+    // (piece, arc length from the piece's start) of every point, and each piece's length
+    let mut owner: Vec<(usize, f64)> = Vec::new();
+    let mut piece_len = Vec::new();
+    for (k, pc) in near.iter().enumerate() {
+        let mut arc = 0.0;
+        for (i, p) in pc.points.iter().enumerate() {
+            if i > 0 {
+                arc += (*p - pc.points[i - 1]).length();
+            }
+            pts3.push(*p);
+            owner.push((k, arc));
+        }
+        piece_len.push(pc.length());
+    }
+    let pts2 = hull::to_plane(&pts3, u, v);
+    let h = hull::convex_hull(&pts2);
+    if h.len() < 3 {
+        return None;
+    }
+    let length = hull::perimeter(&pts2, &h);
+    // A hull edge follows the surface when its ends are on one piece and the piece between
+    // them is hardly longer than the edge; otherwise the tape spans a gap there.
+    let mut bridged = 0.0;
+    for k in 0..h.len() {
+        let (a, b) = (h[k], h[(k + 1) % h.len()]);
+        let chord = (pts3[a] - pts3[b]).length();
+        let follows = owner[a].0 == owner[b].0 && {
+            let pc = owner[a].0;
+            let d = (owner[a].1 - owner[b].1).abs();
+            let along = if near[pc].closed {
+                d.min(piece_len[pc] - d)
+            } else {
+                d
+            };
+            along <= 1.05 * chord + 1e-9
+        };
+        if !follows {
+            bridged += chord;
+        }
+    }
+    Some(Tape {
+        length,
+        corners: h.iter().map(|&i| pts3[i]).collect(),
+        bridged,
+    })
+}
+
+/// The body in measuring coordinates: millimetres, x = front, y = left, z = up, the floor at
+/// z = 0.
+struct Body<'a> {
+    input: &'a BodyInput<'a>,
+    q: Vec<DVec3>,
+    faces: &'a [[u32; 3]],
+    face_label: Vec<i32>,
+    axes: [DVec3; 3],
+    floor: f64,
+    stature: f64,
+    lms: BTreeMap<&'a str, (DVec3, f64)>,
+    /// Per parts14 label: (centroid, unit principal axis) of its vertices.
+    part_axis: Vec<Option<(DVec3, DVec3)>>,
+    part_centroid: Vec<Option<DVec3>>,
+}
+
+impl<'a> Body<'a> {
+    fn new(input: &'a BodyInput<'a>) -> Result<Body<'a>> {
+        let mesh = input.mesh;
+        let n = mesh.vertex_count();
+        if mesh.faces.is_empty() || n == 0 {
+            return Err(Error::Input("the mesh is empty".into()));
+        }
+        if input.parts14.len() != n {
+            return Err(Error::Input(format!(
+                "{} part labels for a mesh of {n} vertices",
+                input.parts14.len()
+            )));
+        }
+        if !(input.mm_per_unit.is_finite() && input.mm_per_unit > 0.0) {
+            return Err(Error::Input(format!(
+                "the mesh's units are unknown or invalid (mm per unit {}); give them (--units)",
+                input.mm_per_unit
+            )));
+        }
+        let up = input
+            .up
+            .try_normalize()
+            .ok_or_else(|| Error::Input("the body frame's up axis is zero".into()))?;
+        let front = (input.front - up * input.front.dot(up))
+            .try_normalize()
+            .ok_or_else(|| Error::Input("the body frame's front is parallel to up".into()))?;
+        let left = up.cross(front);
+        let s = input.mm_per_unit;
+        let mut q: Vec<DVec3> = mesh
+            .positions
+            .iter()
+            .map(|p| DVec3::new(p.dot(front), p.dot(left), p.dot(up)) * s)
+            .collect();
+        let floor = q.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+        if !floor.is_finite() {
+            return Err(Error::Input("the mesh has non-finite coordinates".into()));
+        }
+        for p in &mut q {
+            p.z -= floor;
+        }
+        let face_label: Vec<i32> = mesh
+            .faces
+            .iter()
+            .map(|t| majority(t.map(|v| input.parts14[v as usize])))
+            .collect();
+        let mut lms = BTreeMap::new();
+        for l in input.landmarks {
+            if !l.position.is_finite() {
+                continue;
+            }
+            let p = DVec3::new(
+                l.position.dot(front),
+                l.position.dot(left),
+                l.position.dot(up),
+            ) * s
+                - DVec3::new(0.0, 0.0, floor);
+            lms.insert(l.name.as_str(), (p, l.confidence.clamp(0.0, 1.0)));
+        }
+        let mut part_axis = vec![None; 14];
+        let mut part_centroid = vec![None; 14];
+        for l in 0..14i32 {
+            let pts: Vec<DVec3> = q
+                .iter()
+                .zip(input.parts14)
+                .filter(|(_, &x)| x == l)
+                .map(|(p, _)| *p)
+                .collect();
+            if pts.len() < 3 {
+                continue;
+            }
+            let c = pts.iter().copied().sum::<DVec3>() / pts.len() as f64;
+            part_centroid[l as usize] = Some(c);
+            if pts.len() >= 20 {
+                let mut cov = bodymark_mesh::DMat3::ZERO;
+                for p in &pts {
+                    let d = *p - c;
+                    cov += bodymark_mesh::DMat3::from_cols(d * d.x, d * d.y, d * d.z);
+                }
+                let (_, vecs) = bodymark_mesh::orient::sym_eigen3(cov / pts.len() as f64);
+                part_axis[l as usize] = Some((c, vecs[0]));
+            }
+        }
+        let head_top = q
+            .iter()
+            .zip(input.parts14)
+            .filter(|(_, &x)| x == HEAD)
+            .map(|(p, _)| p.z)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let stature = if head_top.is_finite() {
+            head_top
+        } else if let Some((p, _)) = lms.get("head_top") {
+            p.z
+        } else {
+            q.iter().map(|p| p.z).fold(0.0, f64::max)
+        };
+        if stature.is_nan() || stature <= 0.0 {
+            return Err(Error::Input(
+                "the body has no height along its up axis".into(),
+            ));
+        }
+        Ok(Body {
+            input,
+            q,
+            faces: &mesh.faces,
+            face_label,
+            axes: [front, left, up],
+            floor,
+            stature,
+            lms,
+            part_axis,
+            part_centroid,
+        })
+    }
+
+    /// Back to the mesh's coordinates.
+    fn to_mesh(&self, p: DVec3) -> DVec3 {
+        let [f, l, u] = self.axes;
+        (f * p.x + l * p.y + u * (p.z + self.floor)) / self.input.mm_per_unit
+    }
+
+    fn lm(&self, name: &str) -> std::result::Result<(DVec3, f64), String> {
+        self.lms
+            .get(name)
+            .copied()
+            .ok_or_else(|| format!("landmark '{name}' is missing"))
+    }
+
+    fn mid(&self, a: &str, b: &str) -> std::result::Result<(DVec3, f64), String> {
+        let (pa, ca) = self.lm(a)?;
+        let (pb, cb) = self.lm(b)?;
+        Ok(((pa + pb) / 2.0, ca.min(cb)))
+    }
+
+    /// Tape of the section of faces labelled `labels` by `plane`, over the pieces that come
+    /// within `radius` of `anchor`.
+    fn tape(&self, plane: &Plane, labels: &[i32], anchor: DVec3, radius: f64) -> Option<Tape> {
+        girth(
+            &self.q,
+            self.faces,
+            |f| labels.contains(&self.face_label[f]),
+            plane,
+            anchor,
+            radius,
+        )
+    }
+
+    /// Horizontal tape at height `z` around the faces labelled `labels`.
+    fn horizontal(&self, z: f64, labels: &[i32]) -> Option<Tape> {
+        let plane = Plane::new(DVec3::new(0.0, 0.0, z), DVec3::Z)?;
+        // anchor: centre of the torso near that level (the whole torso's centre otherwise)
+        let band = 0.02 * self.stature;
+        let near: Vec<DVec3> = self
+            .q
+            .iter()
+            .zip(self.input.parts14)
+            .filter(|(p, &l)| l == TORSO && (p.z - z).abs() < band)
+            .map(|(p, _)| *p)
+            .collect();
+        let c = if near.is_empty() {
+            self.part_centroid[TORSO as usize]?
+        } else {
+            near.iter().copied().sum::<DVec3>() / near.len() as f64
+        };
+        self.tape(&plane, labels, DVec3::new(c.x, c.y, z), 0.3 * self.stature)
+    }
+
+    /// The principal axis of a limb segment, oriented from `from` towards `to`.
+    fn limb_axis(&self, part: i32, from: DVec3, to: DVec3) -> Option<(DVec3, DVec3)> {
+        let (c, a) = self.part_axis[part as usize]?;
+        let a = if (to - from).dot(a) >= 0.0 { a } else { -a };
+        Some((c, a))
+    }
+
+    /// Tape perpendicular to a limb axis `(c, a)` at parameter `s` along it.
+    fn limb_tape(&self, axis: (DVec3, DVec3), s: f64, labels: &[i32]) -> Option<Tape> {
+        let anchor = axis.0 + axis.1 * s;
+        let plane = Plane::new(anchor, axis.1)?;
+        self.tape(&plane, labels, anchor, 0.09 * self.stature)
+    }
+}
+
+/// Majority of three labels, ignoring `-1` (the first corner's on a three-way tie).
+fn majority(l: [i32; 3]) -> i32 {
+    if l[1] == l[2] && l[1] >= 0 {
+        return l[1];
+    }
+    if l[0] >= 0 {
+        return l[0];
+    }
+    if l[1] >= 0 {
+        l[1]
+    } else {
+        l[2]
+    }
+}
+
+/// The convex polygon `poly` (corners in order, all at one height) clipped to the band
+/// `lo ≤ y ≤ hi` (Sutherland & Hodgman 1974, "Reentrant polygon clipping", one half-plane
+/// at a time).
+fn clip_band(poly: &[DVec3], lo: f64, hi: f64) -> Vec<DVec3> {
+    let clip = |pts: Vec<DVec3>, inside: &dyn Fn(DVec3) -> f64| -> Vec<DVec3> {
+        let mut out = Vec::new();
+        let n = pts.len();
+        for k in 0..n {
+            let (p, q) = (pts[k], pts[(k + 1) % n]);
+            let (dp, dq) = (inside(p), inside(q));
+            if dp >= 0.0 {
+                out.push(p);
+            }
+            if (dp >= 0.0) != (dq >= 0.0) {
+                out.push(p + (q - p) * (dp / (dp - dq)));
+            }
+        }
+        out
+    };
+    let a = clip(poly.to_vec(), &|p: DVec3| hi - p.y);
+    clip(a, &|p: DVec3| p.y - lo)
+}
+
+/// The taut-string length over an open chain of points in a plane with basis `(u, v)`,
+/// passing on the side `outer` (a direction in the plane): the chain of the convex hull
+/// between the chain's two ends on that side.
+fn taut(chain: &[DVec3], u: DVec3, v: DVec3, outer: DVec3) -> Option<(f64, Vec<DVec3>)> {
+    if chain.len() < 2 {
+        return None;
+    }
+    let pts = hull::to_plane(chain, u, v);
+    let h = hull::convex_hull(&pts);
+    if h.len() < 3 {
+        let l = (chain[chain.len() - 1] - chain[0]).length();
+        return Some((l, vec![chain[0], chain[chain.len() - 1]]));
+    }
+    let nearest = |target: usize| -> usize {
+        (0..h.len())
+            .min_by(|&a, &b| {
+                (chain[h[a]] - chain[target])
+                    .length()
+                    .total_cmp(&(chain[h[b]] - chain[target]).length())
+            })
+            .unwrap_or(0)
+    };
+    let (i0, i1) = (nearest(0), nearest(chain.len() - 1));
+    if i0 == i1 {
+        return None;
+    }
+    // the hull corners from the start's corner to the end's, one way round and the other
+    let walk = |step: usize| -> Vec<DVec3> {
+        let mut out = vec![chain[0]];
+        let mut k = i0;
+        loop {
+            out.push(chain[h[k]]);
+            if k == i1 {
+                break;
+            }
+            k = (k + step) % h.len();
+        }
+        out.push(chain[chain.len() - 1]);
+        out
+    };
+    let (a, b) = (walk(1), walk(h.len() - 1));
+    let side = |p: &[DVec3]| p.iter().map(|x| x.dot(outer)).sum::<f64>() / p.len() as f64;
+    let path = if side(&a) >= side(&b) { a } else { b };
+    let len = path.windows(2).map(|w| (w[1] - w[0]).length()).sum();
+    Some((len, path))
+}
+
+/// The points of the piece of `pieces` nearest to `start`, walked from there in the
+/// direction `pick` prefers until `stop` says so: the chain from `start` on.
+fn walk_piece(
+    pieces: &[Piece],
+    start: DVec3,
+    stop: impl Fn(DVec3) -> bool,
+    prefer: impl Fn(&[DVec3]) -> f64,
+) -> Option<Vec<DVec3>> {
+    let (pc, i0) = pieces
+        .iter()
+        .flat_map(|pc| pc.points.iter().enumerate().map(move |(i, p)| (pc, i, *p)))
+        .min_by(|a, b| (a.2 - start).length().total_cmp(&(b.2 - start).length()))
+        .map(|(pc, i, _)| (pc, i))?;
+    let n = pc.points.len();
+    let go = |dir: isize| -> Vec<DVec3> {
+        let mut out = vec![pc.points[i0]];
+        let mut i = i0 as isize;
+        for _ in 0..n {
+            i += dir;
+            if pc.closed {
+                i = i.rem_euclid(n as isize);
+            } else if i < 0 || i >= n as isize {
+                break;
+            }
+            let p = pc.points[i as usize];
+            out.push(p);
+            if stop(p) {
+                break;
+            }
+        }
+        out
+    };
+    let (a, b) = (go(1), go(-1));
+    let ok = |c: &[DVec3]| c.last().is_some_and(|p| stop(*p));
+    match (ok(&a), ok(&b)) {
+        (true, false) => Some(a),
+        (false, true) => Some(b),
+        (false, false) => None,
+        (true, true) => Some(if prefer(&a) >= prefer(&b) { a } else { b }),
+    }
+}
+
+type Taken = std::result::Result<(f64, f64, Vec<DVec3>, bool, Vec<String>), String>;
+
+/// Take every measurement of the catalog that `input` allows.
+///
+/// # Errors
+/// [`Error::Input`] when the mesh, labels, units or frame cannot be measured at all; a
+/// single measurement that cannot be taken (a landmark missing, a section that misses the
+/// body) is left out with a warning in [`Sheet::warnings`].
+pub fn measure(input: &BodyInput, opts: &MeasureOptions) -> Result<Sheet> {
+    let body = Body::new(input)?;
+    let mut sheet = Sheet::default();
+    let wanted = |name: &str| {
+        opts.only
+            .as_ref()
+            .is_none_or(|o| o.iter().any(|x| x == name))
+    };
+    for def in bodymark_data::measurements::MEASUREMENTS {
+        if !wanted(def.name)
+            || matches!(
+                def.kind,
+                bodymark_data::measurements::MeasurementKind::Volume
+                    | bodymark_data::measurements::MeasurementKind::Area
+                    | bodymark_data::measurements::MeasurementKind::Mass
+            )
+        {
+            continue;
+        }
+        match take(&body, def.name) {
+            Ok((value, conf, path, closed, warnings)) => sheet.measurements.push(Measurement {
+                def,
+                value,
+                confidence: conf.clamp(0.0, 1.0),
+                warnings,
+                path: path.into_iter().map(|p| body.to_mesh(p)).collect(),
+                closed,
+            }),
+            Err(why) => sheet
+                .warnings
+                .push(format!("{} not measured: {why}", def.name)),
+        }
+    }
+    volumes(&body, opts, &mut sheet, &wanted);
+    // catalog order
+    let order = |n: &str| {
+        bodymark_data::measurements::MEASUREMENTS
+            .iter()
+            .position(|m| m.name == n)
+            .unwrap_or(usize::MAX)
+    };
+    sheet.measurements.sort_by_key(|m| order(m.def.name));
+    Ok(sheet)
+}
+
+/// Confidence and warnings of a tape (from the landmarks' confidence `c`).
+fn tape_quality(t: &Tape, c: f64) -> (f64, Vec<String>) {
+    let mut w = Vec::new();
+    let share = t.bridged / t.length.max(1e-9);
+    let mut conf = c;
+    if share > 0.25 {
+        w.push(format!(
+            "the tape bridges {:.0} mm ({:.0}%) between section pieces (holes, contact with another segment or a deep hollow)",
+            t.bridged,
+            100.0 * share
+        ));
+        conf *= (1.25 - share).clamp(0.2, 1.0);
+    }
+    if c < 0.3 {
+        w.push(format!("a landmark it reads has low confidence ({c:.2})"));
+    }
+    (conf, w)
+}
+
+fn girth_result(t: Option<Tape>, c: f64, what: &str) -> Taken {
+    let t = t.ok_or_else(|| format!("the section misses the {what}"))?;
+    let (conf, w) = tape_quality(&t, c);
+    Ok((t.length, conf, t.corners.clone(), true, w))
+}
+
+fn low(c: f64) -> Vec<String> {
+    if c < 0.3 {
+        vec![format!("a landmark it reads has low confidence ({c:.2})")]
+    } else {
+        Vec::new()
+    }
+}
+
+fn take(b: &Body, name: &str) -> Taken {
+    let h = b.stature;
+    let height = |p: (DVec3, f64)| -> Taken {
+        let (p, c) = p;
+        Ok((p.z, c, vec![DVec3::new(p.x, p.y, 0.0), p], false, low(c)))
+    };
+    let side = |n: &str| -> usize { usize::from(n.ends_with("_r")) };
+    let sfx = |n: &str| if n.ends_with("_r") { "r" } else { "l" };
+    match name {
+        "stature" => {
+            let (ht, c) = b.lm("head_top").unwrap_or((DVec3::new(0.0, 0.0, h), 1.0));
+            Ok((
+                h,
+                c,
+                vec![DVec3::new(ht.x, ht.y, 0.0), DVec3::new(ht.x, ht.y, h)],
+                false,
+                Vec::new(),
+            ))
+        }
+        "cervicale_height" => height(b.lm("neck_back")?),
+        "acromion_height" => height(b.mid("acromion_l", "acromion_r")?),
+        "chest_height" => height(b.mid("nipple_l", "nipple_r")?),
+        "waist_height" => height(b.mid("waist_l", "waist_r")?),
+        "hip_height" => height(b.mid("hip_l", "hip_r")?),
+        "crotch_height" => height(b.lm("crotch")?),
+        "knee_height" => height(b.mid("knee_l", "knee_r")?),
+        "ankle_height" => height(b.mid("ankle_l", "ankle_r")?),
+        "neck_girth" => {
+            let (base, c1) = b.mid("neck_front", "neck_back")?;
+            let (ears, c2) = b.mid("ear_l", "ear_r")?;
+            let axis = ears - base;
+            let anchor = base + axis / 3.0;
+            let plane = Plane::new(anchor, axis).ok_or("the neck axis is degenerate")?;
+            girth_result(
+                b.tape(&plane, &[HEAD, TORSO], anchor, 0.07 * h),
+                c1.min(c2),
+                "neck",
+            )
+        }
+        "neck_base_girth" => {
+            let (f, cf) = b.lm("neck_front")?;
+            let (k, ck) = b.lm("neck_back")?;
+            let mut n = (f - k).cross(DVec3::Y);
+            if n.z < 0.0 {
+                n = -n;
+            }
+            let anchor = (f + k) / 2.0;
+            let plane = Plane::new(anchor, n).ok_or("jugulare and cervicale coincide")?;
+            girth_result(
+                b.tape(&plane, &[HEAD, TORSO], anchor, 0.09 * h),
+                cf.min(ck),
+                "neck base",
+            )
+        }
+        "chest_girth" => {
+            let (p, c) = b.mid("axilla_l", "axilla_r")?;
+            girth_result(b.horizontal(p.z - 0.01 * h, &[TORSO]), c, "torso")
+        }
+        "bust_girth" => {
+            let (p, c) = b.mid("nipple_l", "nipple_r")?;
+            girth_result(b.horizontal(p.z, &[TORSO]), c, "torso")
+        }
+        "under_bust_girth" => {
+            let (p, c) = b.mid("nipple_l", "nipple_r")?;
+            girth_result(b.horizontal(p.z - 0.04 * h, &[TORSO]), c, "torso")
+        }
+        "waist_girth" => {
+            let (p, c) = b.mid("waist_l", "waist_r")?;
+            girth_result(b.horizontal(p.z, &[TORSO]), c, "torso")
+        }
+        "high_hip_girth" => {
+            let (w, c1) = b.mid("waist_l", "waist_r")?;
+            let (hp, c2) = b.mid("hip_l", "hip_r")?;
+            let z = (w.z + hp.z) / 2.0;
+            girth_result(
+                b.horizontal(z, &[TORSO, THIGH[0], THIGH[1]]),
+                c1.min(c2),
+                "hips",
+            )
+        }
+        "hip_girth" => {
+            let (hp, c) = b.mid("hip_l", "hip_r")?;
+            let labels = [TORSO, THIGH[0], THIGH[1]];
+            let best = (-8..=8)
+                .filter_map(|k| b.horizontal(hp.z + 0.005 * h * k as f64, &labels))
+                .max_by(|x, y| x.length.total_cmp(&y.length));
+            girth_result(best, c, "hips")
+        }
+        n if n.starts_with("thigh_girth_") || n.starts_with("mid_thigh_girth_") => {
+            let s = side(n);
+            let (cr, c1) = b.lm("crotch")?;
+            let (knee, c2) = b.mid(
+                &format!("knee_{}", sfx(n)),
+                &format!("knee_inner_{}", sfx(n)),
+            )?;
+            let axis = b
+                .limb_axis(THIGH[s], cr, knee)
+                .ok_or("the thigh segment is missing or too small")?;
+            let at = |p: DVec3| (p - axis.0).dot(axis.1);
+            let t = if n.starts_with("thigh") {
+                at(cr) + 0.03 * h
+            } else {
+                (at(cr) + at(knee)) / 2.0
+            };
+            girth_result(b.limb_tape(axis, t, &[THIGH[s]]), c1.min(c2), "thigh")
+        }
+        n if n.starts_with("knee_girth_") => {
+            let s = side(n);
+            let (knee, c) = b.mid(
+                &format!("knee_{}", sfx(n)),
+                &format!("knee_inner_{}", sfx(n)),
+            )?;
+            let (ankle, _) = b.lm(&format!("ankle_{}", sfx(n)))?;
+            let (cr, _) = b.lm("crotch")?;
+            let a1 = b
+                .limb_axis(THIGH[s], cr, knee)
+                .ok_or("the thigh segment is missing")?;
+            let a2 = b
+                .limb_axis(SHANK[s], knee, ankle)
+                .ok_or("the shank segment is missing")?;
+            let plane = Plane::new(knee, a1.1 + a2.1).ok_or("the leg axes are opposite")?;
+            // anchor on the axis: the knee point moved to the segments' axis line
+            let anchor = a2.0 + a2.1 * (knee - a2.0).dot(a2.1);
+            girth_result(
+                b.tape(&plane, &[THIGH[s], SHANK[s]], anchor, 0.09 * h),
+                c,
+                "knee",
+            )
+        }
+        n if n.starts_with("calf_girth_") || n.starts_with("ankle_girth_") => {
+            let s = side(n);
+            let (knee, c1) = b.mid(
+                &format!("knee_{}", sfx(n)),
+                &format!("knee_inner_{}", sfx(n)),
+            )?;
+            let (ankle, c2) = b.lm(&format!("ankle_{}", sfx(n)))?;
+            let axis = b
+                .limb_axis(SHANK[s], knee, ankle)
+                .ok_or("the shank segment is missing")?;
+            let at = |p: DVec3| (p - axis.0).dot(axis.1);
+            let (sk, sa) = (at(knee), at(ankle));
+            let calf = n.starts_with("calf");
+            let ts: Vec<f64> = if calf {
+                (3..=11).map(|k| k as f64 * 0.05).collect()
+            } else {
+                (11..=18).map(|k| k as f64 * 0.05).collect()
+            };
+            let tapes = ts
+                .iter()
+                .filter_map(|t| b.limb_tape(axis, sk + t * (sa - sk), &[SHANK[s]]));
+            let best = if calf {
+                tapes.max_by(|x, y| x.length.total_cmp(&y.length))
+            } else {
+                tapes.min_by(|x, y| x.length.total_cmp(&y.length))
+            };
+            girth_result(best, c1.min(c2), "shank")
+        }
+        n if n.starts_with("upper_arm_girth_") => {
+            let s = side(n);
+            let (ac, c1) = b.lm(&format!("acromion_{}", sfx(n)))?;
+            let (el, c2) = b.mid(
+                &format!("elbow_{}", sfx(n)),
+                &format!("elbow_inner_{}", sfx(n)),
+            )?;
+            let axis = b
+                .limb_axis(UPPER_ARM[s], ac, el)
+                .ok_or("the upper arm segment is missing")?;
+            let at = |p: DVec3| (p - axis.0).dot(axis.1);
+            girth_result(
+                b.limb_tape(axis, (at(ac) + at(el)) / 2.0, &[UPPER_ARM[s]]),
+                c1.min(c2),
+                "upper arm",
+            )
+        }
+        n if n.starts_with("elbow_girth_") => {
+            let s = side(n);
+            let (ac, _) = b.lm(&format!("acromion_{}", sfx(n)))?;
+            let (el, c) = b.mid(
+                &format!("elbow_{}", sfx(n)),
+                &format!("elbow_inner_{}", sfx(n)),
+            )?;
+            let (wr, _) = b.lm(&format!("wrist_{}", sfx(n)))?;
+            let a1 = b
+                .limb_axis(UPPER_ARM[s], ac, el)
+                .ok_or("the upper arm segment is missing")?;
+            let a2 = b
+                .limb_axis(FOREARM[s], el, wr)
+                .ok_or("the forearm segment is missing")?;
+            let plane = Plane::new(el, a1.1 + a2.1).ok_or("the arm axes are opposite")?;
+            let anchor = a2.0 + a2.1 * (el - a2.0).dot(a2.1);
+            girth_result(
+                b.tape(&plane, &[UPPER_ARM[s], FOREARM[s]], anchor, 0.07 * h),
+                c,
+                "elbow",
+            )
+        }
+        n if n.starts_with("forearm_girth_") => {
+            let s = side(n);
+            let (el, c1) = b.mid(
+                &format!("elbow_{}", sfx(n)),
+                &format!("elbow_inner_{}", sfx(n)),
+            )?;
+            let (wr, c2) = b.lm(&format!("wrist_{}", sfx(n)))?;
+            let axis = b
+                .limb_axis(FOREARM[s], el, wr)
+                .ok_or("the forearm segment is missing")?;
+            let at = |p: DVec3| (p - axis.0).dot(axis.1);
+            let (se, sw) = (at(el), at(wr));
+            let best = (2..=9)
+                .filter_map(|k| b.limb_tape(axis, se + k as f64 * 0.05 * (sw - se), &[FOREARM[s]]))
+                .max_by(|x, y| x.length.total_cmp(&y.length));
+            girth_result(best, c1.min(c2), "forearm")
+        }
+        n if n.starts_with("wrist_girth_") => {
+            let s = side(n);
+            let (el, _) = b.mid(
+                &format!("elbow_{}", sfx(n)),
+                &format!("elbow_inner_{}", sfx(n)),
+            )?;
+            let (wr, c) = b.lm(&format!("wrist_{}", sfx(n)))?;
+            let axis = b
+                .limb_axis(FOREARM[s], el, wr)
+                .ok_or("the forearm segment is missing")?;
+            let t = (wr - axis.0).dot(axis.1);
+            let anchor = axis.0 + axis.1 * t;
+            let plane = Plane::new(anchor, axis.1).ok_or("degenerate forearm axis")?;
+            girth_result(
+                b.tape(&plane, &[FOREARM[s], HAND[s]], anchor, 0.06 * h),
+                c,
+                "wrist",
+            )
+        }
+        "head_girth" => {
+            let (base, c1) = b.mid("neck_front", "neck_back")?;
+            let (top, c2) = b.lm("head_top")?;
+            let (eyes, c3) = b.mid("eye_l", "eye_r")?;
+            let axis = (top - base).try_normalize().ok_or("degenerate head axis")?;
+            let (se, st) = ((eyes - base).dot(axis), (top - base).dot(axis));
+            let best = (3..=7)
+                .filter_map(|k| {
+                    let s = se + k as f64 * 0.05 * (st - se);
+                    let anchor = base + axis * s;
+                    let plane = Plane::new(anchor, axis)?;
+                    b.tape(&plane, &[HEAD], anchor, 0.09 * h)
+                })
+                .max_by(|x, y| x.length.total_cmp(&y.length));
+            girth_result(best, c1.min(c2).min(c3), "head")
+        }
+        "shoulder_breadth" => {
+            let (l, c1) = b.lm("acromion_l")?;
+            let (r, c2) = b.lm("acromion_r")?;
+            let c = c1.min(c2);
+            Ok(((l - r).length(), c, vec![l, r], false, low(c)))
+        }
+        "across_back" | "across_front" => {
+            let (al, c1) = b.lm("axilla_l")?;
+            let (ar, c2) = b.lm("axilla_r")?;
+            let (cl, c3) = b.lm("acromion_l")?;
+            let (cr, c4) = b.lm("acromion_r")?;
+            let z = ((al.z + ar.z) / 2.0 + (cl.z + cr.z) / 2.0) / 2.0;
+            let t = b
+                .horizontal(z, &[TORSO, UPPER_ARM[0], UPPER_ARM[1]])
+                .ok_or("the section misses the torso")?;
+            // the tape between the armpit folds: the hull clipped to the band between the
+            // two axillae's lateral positions, less the two cuts
+            // (the medial of armpit and acromion on each side: with the arms raised the
+            // armpit apex moves out past the shoulder)
+            let (yl, yr) = (al.y.min(cl.y), ar.y.max(cr.y));
+            if yl <= yr {
+                return Err("the armpits are not apart".into());
+            }
+            let clipped = clip_band(&t.corners, yr, yl);
+            if clipped.len() < 3 {
+                return Err("the armpits are not apart".into());
+            }
+            let cx = clipped.iter().map(|p| p.x).sum::<f64>() / clipped.len() as f64;
+            let eps = 1e-6 * h;
+            let n = clipped.len();
+            let want_back = name == "across_back";
+            // start after a cut edge so that the chains come out in order
+            let start = (0..n)
+                .find(|&k| {
+                    let (p, q) = (clipped[k], clipped[(k + 1) % n]);
+                    ((p.y - yl).abs() < eps && (q.y - yl).abs() < eps)
+                        || ((p.y - yr).abs() < eps && (q.y - yr).abs() < eps)
+                })
+                .unwrap_or(0);
+            let mut path: Vec<DVec3> = Vec::new();
+            let mut len = 0.0;
+            for s in 1..=n {
+                let (p, q) = (clipped[(start + s) % n], clipped[(start + s + 1) % n]);
+                let cut = ((p.y - yl).abs() < eps && (q.y - yl).abs() < eps)
+                    || ((p.y - yr).abs() < eps && (q.y - yr).abs() < eps);
+                let back = (p.x + q.x) / 2.0 < cx;
+                if !cut && back == want_back {
+                    if path.last() != Some(&p) {
+                        path.push(p);
+                    }
+                    path.push(q);
+                    len += (q - p).length();
+                }
+            }
+            let c = c1.min(c2).min(c3).min(c4);
+            Ok((len, c, path, false, low(c)))
+        }
+        "chest_depth" | "waist_depth" => {
+            let (p, c) = if name == "chest_depth" {
+                b.mid("nipple_l", "nipple_r")?
+            } else {
+                b.mid("waist_l", "waist_r")?
+            };
+            let t = b
+                .horizontal(p.z, &[TORSO])
+                .ok_or("the section misses the torso")?;
+            let f = t
+                .corners
+                .iter()
+                .copied()
+                .max_by(|a, b| a.x.total_cmp(&b.x))
+                .ok_or("empty")?;
+            let k = t
+                .corners
+                .iter()
+                .copied()
+                .min_by(|a, b| a.x.total_cmp(&b.x))
+                .ok_or("empty")?;
+            let back = DVec3::new(k.x, f.y, f.z);
+            Ok((f.x - k.x, c, vec![f, back], false, low(c)))
+        }
+        n if n.starts_with("arm_length_") => {
+            let (ac, c1) = b.lm(&format!("acromion_{}", sfx(n)))?;
+            let (el, c2) = b.mid(
+                &format!("elbow_{}", sfx(n)),
+                &format!("elbow_inner_{}", sfx(n)),
+            )?;
+            let (wr, c3) = b.lm(&format!("wrist_{}", sfx(n)))?;
+            let c = c1.min(c2).min(c3);
+            Ok((
+                (el - ac).length() + (wr - el).length(),
+                c,
+                vec![ac, el, wr],
+                false,
+                low(c),
+            ))
+        }
+        "back_neck_to_waist" | "front_neck_to_waist" => {
+            let back = name.starts_with("back");
+            let (start, c1) = b.lm(if back { "neck_back" } else { "neck_front" })?;
+            let (w, c2) = b.mid("waist_l", "waist_r")?;
+            let plane = Plane::new(start, DVec3::Y).ok_or("degenerate plane")?;
+            let pieces = section::section(
+                &b.q,
+                b.faces,
+                |f| [HEAD, TORSO].contains(&b.face_label[f]),
+                &plane,
+            );
+            let dir = if back { -1.0 } else { 1.0 };
+            let chain = walk_piece(
+                &pieces,
+                start,
+                |p| p.z <= w.z,
+                |c| dir * c.iter().map(|p| p.x).sum::<f64>() / c.len() as f64,
+            )
+            .ok_or("the mid-sagittal section does not reach the waist level")?;
+            let (len, path) = taut(&chain, DVec3::X, DVec3::Z, DVec3::X * dir)
+                .ok_or("the mid-sagittal section is degenerate")?;
+            let c = c1.min(c2);
+            Ok((len, c, path, false, low(c)))
+        }
+        "crotch_length" => {
+            let (cr, c1) = b.lm("crotch")?;
+            let (w, c2) = b.mid("waist_l", "waist_r")?;
+            let plane = Plane::new(cr, DVec3::Y).ok_or("degenerate plane")?;
+            let pieces = section::section(&b.q, b.faces, |f| b.face_label[f] == TORSO, &plane);
+            let mut total = 0.0;
+            let mut path = Vec::new();
+            for dir in [1.0, -1.0] {
+                let chain = walk_piece(
+                    &pieces,
+                    cr,
+                    |p| p.z >= w.z,
+                    |c| dir * c.iter().map(|p| p.x).sum::<f64>() / c.len() as f64,
+                )
+                .ok_or("the mid-sagittal section through the crotch does not reach the waist")?;
+                let (len, p) = taut(&chain, DVec3::X, DVec3::Z, DVec3::new(dir, 0.0, -1.0))
+                    .ok_or("degenerate crotch section")?;
+                total += len;
+                if dir > 0.0 {
+                    path.extend(p.into_iter().rev());
+                } else {
+                    path.extend(p.into_iter().skip(1));
+                }
+            }
+            let c = c1.min(c2);
+            Ok((total, c, path, false, low(c)))
+        }
+        other => Err(format!("no computation for '{other}'")),
+    }
+}
+
+/// Volume, area, segment volumes and mass, on the surface closed by faired patches.
+fn volumes(b: &Body, opts: &MeasureOptions, sheet: &mut Sheet, wanted: &dyn Fn(&str) -> bool) {
+    let Ok(mut closed) = Mesh::new(b.q.clone(), b.faces.to_vec()) else {
+        sheet
+            .warnings
+            .push("volume not measured: the surface could not be closed".into());
+        return;
+    };
+    let fill = bodymark_mesh::holes::fill_holes_fair(&mut closed, opts.fill_iterations);
+    sheet.holes_filled = fill.filled.holes;
+    sheet.filled_area_m2 = fill.area * 1e-6;
+    let topo = bodymark_mesh::topology::Topology::new(&closed);
+    let mut common = Vec::new();
+    if fill.filled.holes > 0 {
+        common.push(format!(
+            "{} hole(s) filled first ({:.4} m2, the largest {:.4} m2)",
+            fill.filled.holes,
+            fill.area * 1e-6,
+            fill.largest * 1e-6
+        ));
+    }
+    if !topo.is_closed() || !topo.non_manifold_edges().is_empty() {
+        common.push(
+            "the surface is not closed and manifold even after filling: the volume is approximate"
+                .into(),
+        );
+    }
+    let conf = if topo.is_closed() { 1.0 } else { 0.5 }
+        * (1.0 - (fill.area / closed.area().max(1e-9)) * 5.0).clamp(0.2, 1.0);
+    // labels of the patch vertices: spread from the rims
+    let n0 = b.q.len();
+    let mut vlab: Vec<i32> = b.input.parts14.to_vec();
+    vlab.resize(closed.vertex_count(), -1);
+    for _ in 0..64 {
+        let mut changed = false;
+        for t in &closed.faces[fill.filled.first_face..] {
+            let known = t.iter().map(|&v| vlab[v as usize]).find(|&l| l >= 0);
+            if let Some(l) = known {
+                for &v in t {
+                    if v as usize >= n0 && vlab[v as usize] < 0 {
+                        vlab[v as usize] = l;
+                        changed = true;
+                    }
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let flab: Vec<i32> = closed
+        .faces
+        .iter()
+        .map(|t| majority(t.map(|v| vlab[v as usize])))
+        .collect();
+    let total = volume::signed_volume(&closed.positions, &closed.faces) * 1e-6;
+    let area = closed.area() * 1e-6;
+    let mut push = |name: &str, value: f64, c: f64, extra: Vec<String>| {
+        if !wanted(name) {
+            return;
+        }
+        if let Some(def) = measurement(name) {
+            let mut w = common.clone();
+            w.extend(extra);
+            sheet.measurements.push(Measurement {
+                def,
+                value,
+                confidence: c,
+                warnings: w,
+                path: Vec::new(),
+                closed: false,
+            });
+        }
+    };
+    if total <= 0.0 {
+        sheet
+            .warnings
+            .push("volume not measured: the surface encloses no volume (inside out?)".into());
+        return;
+    }
+    push("body_volume", total, conf, Vec::new());
+    push("surface_area", area, conf, Vec::new());
+    push(
+        "mass",
+        total * BODY_DENSITY_KG_PER_L,
+        conf * 0.8,
+        vec![format!(
+            "assumes a whole-body density of {BODY_DENSITY_KG_PER_L} kg/L"
+        )],
+    );
+    let parts = volume::part_volumes(&closed.positions, &closed.faces, &flab, 14);
+    for (p, v) in parts.iter().enumerate() {
+        if let Some(name) = segment_volume_name(p) {
+            if *v > 0.0 {
+                push(name, v * 1e-6, conf, Vec::new());
+            }
+        }
+    }
+}
