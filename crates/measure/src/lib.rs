@@ -226,9 +226,16 @@ pub fn girth(
 /// z = 0.
 struct Body<'a> {
     input: &'a BodyInput<'a>,
+    /// Positions of the closed surface: the input's vertices, then the hole patches'. Tapes
+    /// are taken on the input's faces (a tape bridges a hole; a patch over a large hole can
+    /// bulge), volume and area on the closed surface.
     q: Vec<DVec3>,
-    faces: &'a [[u32; 3]],
+    /// Faces of the closed surface: the input's, then the hole patches'.
+    faces: Vec<[u32; 3]>,
+    /// `parts14` label of every vertex of the closed surface (patches take their rims').
+    vertex_label: Vec<i32>,
     face_label: Vec<i32>,
+    fill: bodymark_mesh::holes::FairFilled,
     axes: [DVec3; 3],
     floor: f64,
     stature: f64,
@@ -239,7 +246,7 @@ struct Body<'a> {
 }
 
 impl<'a> Body<'a> {
-    fn new(input: &'a BodyInput<'a>) -> Result<Body<'a>> {
+    fn new(input: &'a BodyInput<'a>, opts: &MeasureOptions) -> Result<Body<'a>> {
         let mesh = input.mesh;
         let n = mesh.vertex_count();
         if mesh.faces.is_empty() || n == 0 {
@@ -278,10 +285,13 @@ impl<'a> Body<'a> {
         for p in &mut q {
             p.z -= floor;
         }
-        let face_label: Vec<i32> = mesh
-            .faces
+        // Close the holes first (a faired patch over each): sections, volume and area are
+        // taken on the closed surface, so a scanner hole does not cut a tape short.
+        let (q, faces, vertex_label, fill) =
+            close_holes(q, &mesh.faces, input.parts14, opts.fill_iterations);
+        let face_label: Vec<i32> = faces
             .iter()
-            .map(|t| majority(t.map(|v| input.parts14[v as usize])))
+            .map(|t| majority(t.map(|v| vertex_label[v as usize])))
             .collect();
         let mut lms = BTreeMap::new();
         for l in input.landmarks {
@@ -341,8 +351,10 @@ impl<'a> Body<'a> {
         Ok(Body {
             input,
             q,
-            faces: &mesh.faces,
+            faces,
+            vertex_label,
             face_label,
+            fill,
             axes: [front, left, up],
             floor,
             stature,
@@ -376,7 +388,7 @@ impl<'a> Body<'a> {
     fn tape(&self, plane: &Plane, labels: &[i32], anchor: DVec3, radius: f64) -> Option<Tape> {
         girth(
             &self.q,
-            self.faces,
+            &self.faces[..self.fill.filled.first_face],
             |f| labels.contains(&self.face_label[f]),
             plane,
             anchor,
@@ -392,7 +404,7 @@ impl<'a> Body<'a> {
         let near: Vec<DVec3> = self
             .q
             .iter()
-            .zip(self.input.parts14)
+            .zip(&self.vertex_label)
             .filter(|(p, &l)| l == TORSO && (p.z - z).abs() < band)
             .map(|(p, _)| *p)
             .collect();
@@ -402,6 +414,111 @@ impl<'a> Body<'a> {
             near.iter().copied().sum::<DVec3>() / near.len() as f64
         };
         self.tape(&plane, labels, DVec3::new(c.x, c.y, z), 0.3 * self.stature)
+    }
+
+    /// The best horizontal tape of the faces labelled `labels` between `z0 - half` and
+    /// `z0 + half` (steps of 0.4% of stature): the narrowest or widest, see [`pick`].
+    fn horizontal_search(
+        &self,
+        z0: f64,
+        half: f64,
+        labels: &[i32],
+        largest: bool,
+    ) -> Option<(Tape, f64)> {
+        let step = 0.004 * self.stature;
+        let k = (half / step).ceil() as i32;
+        let tapes: Vec<(Tape, f64)> = (-k..=k)
+            .filter_map(|i| {
+                let z = z0 + step * f64::from(i);
+                self.horizontal(z, labels).map(|t| (t, z))
+            })
+            .collect();
+        pick(tapes, largest)
+    }
+
+    /// The neck tape: the narrowest section of head and neck perpendicular to the neck axis
+    /// (neck-base centre to the ears' midpoint) between 20% and 50% of the way up.
+    fn neck(&self) -> std::result::Result<(Tape, f64), String> {
+        let (base, c1) = self.mid("neck_front", "neck_back")?;
+        let (ears, c2) = self.mid("ear_l", "ear_r")?;
+        let axis = ears - base;
+        let tapes: Vec<(Tape, f64)> = (4..=10)
+            .filter_map(|k| {
+                let anchor = base + axis * (k as f64 * 0.05);
+                let plane = Plane::new(anchor, axis)?;
+                self.tape(&plane, &[HEAD, TORSO], anchor, 0.07 * self.stature)
+                    .map(|t| (t, 0.0))
+            })
+            .collect();
+        let t = pick(tapes, false).ok_or("the section misses the neck")?.0;
+        Ok((t, c1.min(c2)))
+    }
+
+    /// The crotch point: the crotch landmark, unless a hole patch lies at it — then the
+    /// patch's lowest point near the mid-line (within 2% of stature to either side, 5% to the
+    /// front or back, 8% below and 5% above the landmark): on a scan with a hole between the
+    /// legs a detector puts the crotch on the hole's rim, above the true one.
+    fn crotch(&self) -> std::result::Result<(DVec3, f64), String> {
+        let (p, c) = self.lm("crotch")?;
+        let h = self.stature;
+        let first = self.input.mesh.vertex_count();
+        let low = self.q[first..]
+            .iter()
+            .zip(&self.vertex_label[first..])
+            .filter(|(q, &l)| {
+                (l == TORSO || l < 0)
+                    && (q.y - p.y).abs() < 0.02 * h
+                    && (q.x - p.x).abs() < 0.05 * h
+                    && q.z > p.z - 0.08 * h
+                    && q.z < p.z + 0.05 * h
+            })
+            .map(|(q, _)| *q)
+            .min_by(|a, b| a.z.total_cmp(&b.z));
+        Ok((low.unwrap_or(p), c))
+    }
+
+    /// The natural waist: the narrowest torso section within 2% of stature of the waist
+    /// landmarks' level (ISO 8559-1's waist is the narrowest part of the torso). Its tape,
+    /// level and the landmarks' confidence.
+    fn waist(&self) -> std::result::Result<(Tape, f64, f64), String> {
+        let (w, c) = self.mid("waist_l", "waist_r")?;
+        let (t, z) = self
+            .horizontal_search(w.z, 0.02 * self.stature, &[TORSO], false)
+            .ok_or("the section misses the torso")?;
+        Ok((t, z, c))
+    }
+
+    /// The bust: the torso section at the nipples' level.
+    fn bust(&self) -> std::result::Result<(Tape, f64, f64), String> {
+        let (p, c) = self.mid("nipple_l", "nipple_r")?;
+        let t = self
+            .horizontal(p.z, &[TORSO])
+            .ok_or("the section misses the torso")?;
+        Ok((t, p.z, c))
+    }
+
+    /// The tape length along the mid-sagittal section (the plane through `anchor` normal to
+    /// the left axis) of the faces labelled `labels`, between the levels `lo` and `hi`, on
+    /// the front (`Some(true)`), the back (`Some(false)`) or all round (`None`): the taut
+    /// tape over the section's convex hull there.
+    fn sagittal(
+        &self,
+        anchor: DVec3,
+        labels: &[i32],
+        lo: f64,
+        hi: f64,
+        side: Option<bool>,
+    ) -> std::result::Result<(f64, Vec<DVec3>), String> {
+        let plane = Plane::new(anchor, DVec3::Y).ok_or("degenerate plane")?;
+        let t = self
+            .tape(&plane, labels, anchor, 0.35 * self.stature)
+            .ok_or("the mid-sagittal section misses the body")?;
+        let keep = move |mid: DVec3, c: DVec3| match side {
+            Some(front) => (mid.x > c.x) == front,
+            None => true,
+        };
+        band_chain(&t.corners, lo, hi, |p| p.z, &keep)
+            .ok_or_else(|| "the mid-sagittal section does not span the levels".to_string())
     }
 
     /// The principal axis of a limb segment, oriented from `from` towards `to`.
@@ -434,10 +551,10 @@ fn majority(l: [i32; 3]) -> i32 {
     }
 }
 
-/// The convex polygon `poly` (corners in order, all at one height) clipped to the band
-/// `lo ≤ y ≤ hi` (Sutherland & Hodgman 1974, "Reentrant polygon clipping", one half-plane
-/// at a time).
-fn clip_band(poly: &[DVec3], lo: f64, hi: f64) -> Vec<DVec3> {
+/// The convex polygon `poly` (corners in order, in one plane) clipped to the band
+/// `lo ≤ coord(p) ≤ hi` (Sutherland & Hodgman 1974, "Reentrant polygon clipping", one
+/// half-plane at a time).
+fn clip_band(poly: &[DVec3], lo: f64, hi: f64, coord: fn(DVec3) -> f64) -> Vec<DVec3> {
     let clip = |pts: Vec<DVec3>, inside: &dyn Fn(DVec3) -> f64| -> Vec<DVec3> {
         let mut out = Vec::new();
         let n = pts.len();
@@ -453,97 +570,70 @@ fn clip_band(poly: &[DVec3], lo: f64, hi: f64) -> Vec<DVec3> {
         }
         out
     };
-    let a = clip(poly.to_vec(), &|p: DVec3| hi - p.y);
-    clip(a, &|p: DVec3| p.y - lo)
+    let a = clip(poly.to_vec(), &|p: DVec3| hi - coord(p));
+    clip(a, &|p: DVec3| coord(p) - lo)
 }
 
-/// The taut-string length over an open chain of points in a plane with basis `(u, v)`,
-/// passing on the side `outer` (a direction in the plane): the chain of the convex hull
-/// between the chain's two ends on that side.
-fn taut(chain: &[DVec3], u: DVec3, v: DVec3, outer: DVec3) -> Option<(f64, Vec<DVec3>)> {
-    if chain.len() < 2 {
+/// The part of a tape (hull corners `poly`) inside the band `lo ≤ coord ≤ hi`, without the
+/// two straight cuts, on the side `keep` picks (given an edge's midpoint and the clipped
+/// polygon's centroid): its length and path in order.
+fn band_chain(
+    poly: &[DVec3],
+    lo: f64,
+    hi: f64,
+    coord: fn(DVec3) -> f64,
+    keep: &dyn Fn(DVec3, DVec3) -> bool,
+) -> Option<(f64, Vec<DVec3>)> {
+    let c = clip_band(poly, lo, hi, coord);
+    let n = c.len();
+    if n < 3 {
         return None;
     }
-    let pts = hull::to_plane(chain, u, v);
-    let h = hull::convex_hull(&pts);
-    if h.len() < 3 {
-        let l = (chain[chain.len() - 1] - chain[0]).length();
-        return Some((l, vec![chain[0], chain[chain.len() - 1]]));
-    }
-    let nearest = |target: usize| -> usize {
-        (0..h.len())
-            .min_by(|&a, &b| {
-                (chain[h[a]] - chain[target])
-                    .length()
-                    .total_cmp(&(chain[h[b]] - chain[target]).length())
-            })
-            .unwrap_or(0)
-    };
-    let (i0, i1) = (nearest(0), nearest(chain.len() - 1));
-    if i0 == i1 {
-        return None;
-    }
-    // the hull corners from the start's corner to the end's, one way round and the other
-    let walk = |step: usize| -> Vec<DVec3> {
-        let mut out = vec![chain[0]];
-        let mut k = i0;
-        loop {
-            out.push(chain[h[k]]);
-            if k == i1 {
-                break;
-            }
-            k = (k + step) % h.len();
-        }
-        out.push(chain[chain.len() - 1]);
-        out
-    };
-    let (a, b) = (walk(1), walk(h.len() - 1));
-    let side = |p: &[DVec3]| p.iter().map(|x| x.dot(outer)).sum::<f64>() / p.len() as f64;
-    let path = if side(&a) >= side(&b) { a } else { b };
-    let len = path.windows(2).map(|w| (w[1] - w[0]).length()).sum();
-    Some((len, path))
-}
-
-/// The points of the piece of `pieces` nearest to `start`, walked from there in the
-/// direction `pick` prefers until `stop` says so: the chain from `start` on.
-fn walk_piece(
-    pieces: &[Piece],
-    start: DVec3,
-    stop: impl Fn(DVec3) -> bool,
-    prefer: impl Fn(&[DVec3]) -> f64,
-) -> Option<Vec<DVec3>> {
-    let (pc, i0) = pieces
+    let centroid = c.iter().copied().sum::<DVec3>() / n as f64;
+    let scale = c
         .iter()
-        .flat_map(|pc| pc.points.iter().enumerate().map(move |(i, p)| (pc, i, *p)))
-        .min_by(|a, b| (a.2 - start).length().total_cmp(&(b.2 - start).length()))
-        .map(|(pc, i, _)| (pc, i))?;
-    let n = pc.points.len();
-    let go = |dir: isize| -> Vec<DVec3> {
-        let mut out = vec![pc.points[i0]];
-        let mut i = i0 as isize;
-        for _ in 0..n {
-            i += dir;
-            if pc.closed {
-                i = i.rem_euclid(n as isize);
-            } else if i < 0 || i >= n as isize {
-                break;
+        .map(|p| (*p - centroid).length())
+        .fold(0.0, f64::max);
+    let eps = 1e-9 * scale.max(1.0);
+    let on = |p: DVec3, x: f64| (coord(p) - x).abs() <= eps;
+    let cut = |p: DVec3, q: DVec3| (on(p, lo) && on(q, lo)) || (on(p, hi) && on(q, hi));
+    let start = (0..n).find(|&k| cut(c[k], c[(k + 1) % n])).unwrap_or(0);
+    let mut path: Vec<DVec3> = Vec::new();
+    let mut len = 0.0;
+    for s in 1..=n {
+        let (p, q) = (c[(start + s) % n], c[(start + s + 1) % n]);
+        if !cut(p, q) && keep((p + q) / 2.0, centroid) {
+            if path.last() != Some(&p) {
+                path.push(p);
             }
-            let p = pc.points[i as usize];
-            out.push(p);
-            if stop(p) {
-                break;
-            }
+            path.push(q);
+            len += (q - p).length();
         }
-        out
-    };
-    let (a, b) = (go(1), go(-1));
-    let ok = |c: &[DVec3]| c.last().is_some_and(|p| stop(*p));
-    match (ok(&a), ok(&b)) {
-        (true, false) => Some(a),
-        (false, true) => Some(b),
-        (false, false) => None,
-        (true, true) => Some(if prefer(&a) >= prefer(&b) { a } else { b }),
     }
+    (path.len() >= 2).then_some((len, path))
+}
+
+/// The best tape of a search: the largest (`largest`) or smallest of those that bridge less
+/// than 15% of their length (a section across a badly filled hole is not trusted), or of all
+/// when every one bridges more.
+fn pick(tapes: Vec<(Tape, f64)>, largest: bool) -> Option<(Tape, f64)> {
+    let good: Vec<&(Tape, f64)> = tapes
+        .iter()
+        .filter(|(t, _)| t.bridged < 0.15 * t.length)
+        .collect();
+    let pool: Vec<&(Tape, f64)> = if good.is_empty() {
+        tapes.iter().collect()
+    } else {
+        good
+    };
+    let best = if largest {
+        pool.into_iter()
+            .max_by(|a, b| a.0.length.total_cmp(&b.0.length))
+    } else {
+        pool.into_iter()
+            .min_by(|a, b| a.0.length.total_cmp(&b.0.length))
+    };
+    best.cloned()
 }
 
 type Taken = std::result::Result<(f64, f64, Vec<DVec3>, bool, Vec<String>), String>;
@@ -555,7 +645,7 @@ type Taken = std::result::Result<(f64, f64, Vec<DVec3>, bool, Vec<String>), Stri
 /// single measurement that cannot be taken (a landmark missing, a section that misses the
 /// body) is left out with a warning in [`Sheet::warnings`].
 pub fn measure(input: &BodyInput, opts: &MeasureOptions) -> Result<Sheet> {
-    let body = Body::new(input)?;
+    let body = Body::new(input, opts)?;
     let mut sheet = Sheet::default();
     let wanted = |name: &str| {
         opts.only
@@ -587,7 +677,7 @@ pub fn measure(input: &BodyInput, opts: &MeasureOptions) -> Result<Sheet> {
                 .push(format!("{} not measured: {why}", def.name)),
         }
     }
-    volumes(&body, opts, &mut sheet, &wanted);
+    volumes(&body, &mut sheet, &wanted);
     // catalog order
     let order = |n: &str| {
         bodymark_data::measurements::MEASUREMENTS
@@ -654,58 +744,80 @@ fn take(b: &Body, name: &str) -> Taken {
         "cervicale_height" => height(b.lm("neck_back")?),
         "acromion_height" => height(b.mid("acromion_l", "acromion_r")?),
         "chest_height" => height(b.mid("nipple_l", "nipple_r")?),
-        "waist_height" => height(b.mid("waist_l", "waist_r")?),
+        "waist_height" => {
+            let (t, z, c) = b.waist()?;
+            let w = t
+                .corners
+                .iter()
+                .copied()
+                .max_by(|a, b| a.y.total_cmp(&b.y))
+                .unwrap_or_default();
+            Ok((
+                z,
+                c,
+                vec![DVec3::new(w.x, w.y, 0.0), DVec3::new(w.x, w.y, z)],
+                false,
+                low(c),
+            ))
+        }
         "hip_height" => height(b.mid("hip_l", "hip_r")?),
-        "crotch_height" => height(b.lm("crotch")?),
+        "crotch_height" => height(b.crotch()?),
         "knee_height" => height(b.mid("knee_l", "knee_r")?),
         "ankle_height" => height(b.mid("ankle_l", "ankle_r")?),
         "neck_girth" => {
-            let (base, c1) = b.mid("neck_front", "neck_back")?;
-            let (ears, c2) = b.mid("ear_l", "ear_r")?;
-            let axis = ears - base;
-            let anchor = base + axis / 3.0;
-            let plane = Plane::new(anchor, axis).ok_or("the neck axis is degenerate")?;
-            girth_result(
-                b.tape(&plane, &[HEAD, TORSO], anchor, 0.07 * h),
-                c1.min(c2),
-                "neck",
-            )
+            let (t, c) = b.neck()?;
+            girth_result(Some(t), c, "neck")
         }
         "neck_base_girth" => {
             let (f, cf) = b.lm("neck_front")?;
             let (k, ck) = b.lm("neck_back")?;
+            let (neck, _) = b.neck()?;
             let mut n = (f - k).cross(DVec3::Y);
             if n.z < 0.0 {
                 n = -n;
             }
-            let anchor = (f + k) / 2.0;
-            let plane = Plane::new(anchor, n).ok_or("jugulare and cervicale coincide")?;
-            girth_result(
-                b.tape(&plane, &[HEAD, TORSO], anchor, 0.09 * h),
-                cf.min(ck),
-                "neck base",
-            )
+            let n = n.try_normalize().ok_or("jugulare and cervicale coincide")?;
+            // The plane through cervicale and jugulare can run into the shoulders (the
+            // acromia are about that high); the tape sits on the neck base just above them:
+            // the lowest parallel plane (2 mm steps, up to 3 cm) whose tape is neck-sized
+            // (at most 1.35 times the neck girth).
+            let mut tapes = Vec::new();
+            for step in 0..=15 {
+                let anchor = (f + k) / 2.0 + n * (2.0 * step as f64);
+                let Some(plane) = Plane::new(anchor, n) else {
+                    continue;
+                };
+                if let Some(t) = b.tape(&plane, &[HEAD, TORSO], anchor, 0.09 * h) {
+                    if t.length <= 1.35 * neck.length {
+                        return girth_result(Some(t), cf.min(ck), "neck base");
+                    }
+                    tapes.push((t, 0.0));
+                }
+            }
+            let mut r = girth_result(pick(tapes, false).map(|x| x.0), cf.min(ck), "neck base")?;
+            r.4.push("no plane above cervicale and jugulare went round the neck alone".into());
+            Ok(r)
         }
         "chest_girth" => {
             let (p, c) = b.mid("axilla_l", "axilla_r")?;
             girth_result(b.horizontal(p.z - 0.01 * h, &[TORSO]), c, "torso")
         }
         "bust_girth" => {
-            let (p, c) = b.mid("nipple_l", "nipple_r")?;
-            girth_result(b.horizontal(p.z, &[TORSO]), c, "torso")
+            let (t, _, c) = b.bust()?;
+            girth_result(Some(t), c, "torso")
         }
         "under_bust_girth" => {
-            let (p, c) = b.mid("nipple_l", "nipple_r")?;
-            girth_result(b.horizontal(p.z - 0.04 * h, &[TORSO]), c, "torso")
+            let (_, z, c) = b.bust()?;
+            girth_result(b.horizontal(z - 0.04 * h, &[TORSO]), c, "torso")
         }
         "waist_girth" => {
-            let (p, c) = b.mid("waist_l", "waist_r")?;
-            girth_result(b.horizontal(p.z, &[TORSO]), c, "torso")
+            let (t, _, c) = b.waist()?;
+            girth_result(Some(t), c, "torso")
         }
         "high_hip_girth" => {
-            let (w, c1) = b.mid("waist_l", "waist_r")?;
+            let (_, wz, c1) = b.waist()?;
             let (hp, c2) = b.mid("hip_l", "hip_r")?;
-            let z = (w.z + hp.z) / 2.0;
+            let z = (wz + hp.z) / 2.0;
             girth_result(
                 b.horizontal(z, &[TORSO, THIGH[0], THIGH[1]]),
                 c1.min(c2),
@@ -715,14 +827,14 @@ fn take(b: &Body, name: &str) -> Taken {
         "hip_girth" => {
             let (hp, c) = b.mid("hip_l", "hip_r")?;
             let labels = [TORSO, THIGH[0], THIGH[1]];
-            let best = (-8..=8)
-                .filter_map(|k| b.horizontal(hp.z + 0.005 * h * k as f64, &labels))
-                .max_by(|x, y| x.length.total_cmp(&y.length));
+            let best = b
+                .horizontal_search(hp.z, 0.04 * h, &labels, true)
+                .map(|x| x.0);
             girth_result(best, c, "hips")
         }
         n if n.starts_with("thigh_girth_") || n.starts_with("mid_thigh_girth_") => {
             let s = side(n);
-            let (cr, c1) = b.lm("crotch")?;
+            let (cr, c1) = b.crotch()?;
             let (knee, c2) = b.mid(
                 &format!("knee_{}", sfx(n)),
                 &format!("knee_inner_{}", sfx(n)),
@@ -779,15 +891,14 @@ fn take(b: &Body, name: &str) -> Taken {
             } else {
                 (11..=18).map(|k| k as f64 * 0.05).collect()
             };
-            let tapes = ts
+            let tapes: Vec<(Tape, f64)> = ts
                 .iter()
-                .filter_map(|t| b.limb_tape(axis, sk + t * (sa - sk), &[SHANK[s]]));
-            let best = if calf {
-                tapes.max_by(|x, y| x.length.total_cmp(&y.length))
-            } else {
-                tapes.min_by(|x, y| x.length.total_cmp(&y.length))
-            };
-            girth_result(best, c1.min(c2), "shank")
+                .filter_map(|t| {
+                    b.limb_tape(axis, sk + t * (sa - sk), &[SHANK[s]])
+                        .map(|x| (x, *t))
+                })
+                .collect();
+            girth_result(pick(tapes, calf).map(|x| x.0), c1.min(c2), "shank")
         }
         n if n.starts_with("upper_arm_girth_") => {
             let s = side(n);
@@ -840,10 +951,13 @@ fn take(b: &Body, name: &str) -> Taken {
                 .ok_or("the forearm segment is missing")?;
             let at = |p: DVec3| (p - axis.0).dot(axis.1);
             let (se, sw) = (at(el), at(wr));
-            let best = (2..=9)
-                .filter_map(|k| b.limb_tape(axis, se + k as f64 * 0.05 * (sw - se), &[FOREARM[s]]))
-                .max_by(|x, y| x.length.total_cmp(&y.length));
-            girth_result(best, c1.min(c2), "forearm")
+            let tapes: Vec<(Tape, f64)> = (2..=9)
+                .filter_map(|k| {
+                    b.limb_tape(axis, se + k as f64 * 0.05 * (sw - se), &[FOREARM[s]])
+                        .map(|x| (x, 0.0))
+                })
+                .collect();
+            girth_result(pick(tapes, true).map(|x| x.0), c1.min(c2), "forearm")
         }
         n if n.starts_with("wrist_girth_") => {
             let s = side(n);
@@ -870,15 +984,15 @@ fn take(b: &Body, name: &str) -> Taken {
             let (eyes, c3) = b.mid("eye_l", "eye_r")?;
             let axis = (top - base).try_normalize().ok_or("degenerate head axis")?;
             let (se, st) = ((eyes - base).dot(axis), (top - base).dot(axis));
-            let best = (3..=7)
+            let tapes: Vec<(Tape, f64)> = (3..=7)
                 .filter_map(|k| {
                     let s = se + k as f64 * 0.05 * (st - se);
                     let anchor = base + axis * s;
                     let plane = Plane::new(anchor, axis)?;
-                    b.tape(&plane, &[HEAD], anchor, 0.09 * h)
+                    b.tape(&plane, &[HEAD], anchor, 0.09 * h).map(|t| (t, s))
                 })
-                .max_by(|x, y| x.length.total_cmp(&y.length));
-            girth_result(best, c1.min(c2).min(c3), "head")
+                .collect();
+            girth_result(pick(tapes, true).map(|x| x.0), c1.min(c2).min(c3), "head")
         }
         "shoulder_breadth" => {
             let (l, c1) = b.lm("acromion_l")?;
@@ -903,49 +1017,19 @@ fn take(b: &Body, name: &str) -> Taken {
             if yl <= yr {
                 return Err("the armpits are not apart".into());
             }
-            let clipped = clip_band(&t.corners, yr, yl);
-            if clipped.len() < 3 {
-                return Err("the armpits are not apart".into());
-            }
-            let cx = clipped.iter().map(|p| p.x).sum::<f64>() / clipped.len() as f64;
-            let eps = 1e-6 * h;
-            let n = clipped.len();
             let want_back = name == "across_back";
-            // start after a cut edge so that the chains come out in order
-            let start = (0..n)
-                .find(|&k| {
-                    let (p, q) = (clipped[k], clipped[(k + 1) % n]);
-                    ((p.y - yl).abs() < eps && (q.y - yl).abs() < eps)
-                        || ((p.y - yr).abs() < eps && (q.y - yr).abs() < eps)
-                })
-                .unwrap_or(0);
-            let mut path: Vec<DVec3> = Vec::new();
-            let mut len = 0.0;
-            for s in 1..=n {
-                let (p, q) = (clipped[(start + s) % n], clipped[(start + s + 1) % n]);
-                let cut = ((p.y - yl).abs() < eps && (q.y - yl).abs() < eps)
-                    || ((p.y - yr).abs() < eps && (q.y - yr).abs() < eps);
-                let back = (p.x + q.x) / 2.0 < cx;
-                if !cut && back == want_back {
-                    if path.last() != Some(&p) {
-                        path.push(p);
-                    }
-                    path.push(q);
-                    len += (q - p).length();
-                }
-            }
+            let keep = move |mid: DVec3, c: DVec3| (mid.x < c.x) == want_back;
+            let (len, path) = band_chain(&t.corners, yr, yl, |p| p.y, &keep)
+                .ok_or("the armpits are not apart")?;
             let c = c1.min(c2).min(c3).min(c4);
             Ok((len, c, path, false, low(c)))
         }
         "chest_depth" | "waist_depth" => {
-            let (p, c) = if name == "chest_depth" {
-                b.mid("nipple_l", "nipple_r")?
+            let (t, _, c) = if name == "chest_depth" {
+                b.bust()?
             } else {
-                b.mid("waist_l", "waist_r")?
+                b.waist()?
             };
-            let t = b
-                .horizontal(p.z, &[TORSO])
-                .ok_or("the section misses the torso")?;
             let f = t
                 .corners
                 .iter()
@@ -980,90 +1064,43 @@ fn take(b: &Body, name: &str) -> Taken {
         "back_neck_to_waist" | "front_neck_to_waist" => {
             let back = name.starts_with("back");
             let (start, c1) = b.lm(if back { "neck_back" } else { "neck_front" })?;
-            let (w, c2) = b.mid("waist_l", "waist_r")?;
-            let plane = Plane::new(start, DVec3::Y).ok_or("degenerate plane")?;
-            let pieces = section::section(
-                &b.q,
-                b.faces,
-                |f| [HEAD, TORSO].contains(&b.face_label[f]),
-                &plane,
-            );
-            let dir = if back { -1.0 } else { 1.0 };
-            let chain = walk_piece(
-                &pieces,
-                start,
-                |p| p.z <= w.z,
-                |c| dir * c.iter().map(|p| p.x).sum::<f64>() / c.len() as f64,
-            )
-            .ok_or("the mid-sagittal section does not reach the waist level")?;
-            let (len, path) = taut(&chain, DVec3::X, DVec3::Z, DVec3::X * dir)
-                .ok_or("the mid-sagittal section is degenerate")?;
+            let (_, wz, c2) = b.waist()?;
+            let (len, path) = b.sagittal(start, &[HEAD, TORSO], wz, start.z, Some(!back))?;
             let c = c1.min(c2);
             Ok((len, c, path, false, low(c)))
         }
         "crotch_length" => {
-            let (cr, c1) = b.lm("crotch")?;
-            let (w, c2) = b.mid("waist_l", "waist_r")?;
-            let plane = Plane::new(cr, DVec3::Y).ok_or("degenerate plane")?;
-            let pieces = section::section(&b.q, b.faces, |f| b.face_label[f] == TORSO, &plane);
-            let mut total = 0.0;
-            let mut path = Vec::new();
-            for dir in [1.0, -1.0] {
-                let chain = walk_piece(
-                    &pieces,
-                    cr,
-                    |p| p.z >= w.z,
-                    |c| dir * c.iter().map(|p| p.x).sum::<f64>() / c.len() as f64,
-                )
-                .ok_or("the mid-sagittal section through the crotch does not reach the waist")?;
-                let (len, p) = taut(&chain, DVec3::X, DVec3::Z, DVec3::new(dir, 0.0, -1.0))
-                    .ok_or("degenerate crotch section")?;
-                total += len;
-                if dir > 0.0 {
-                    path.extend(p.into_iter().rev());
-                } else {
-                    path.extend(p.into_iter().skip(1));
-                }
-            }
+            let (cr, c1) = b.crotch()?;
+            let (_, wz, c2) = b.waist()?;
+            let (len, path) = b.sagittal(cr, &[TORSO], f64::NEG_INFINITY, wz, None)?;
             let c = c1.min(c2);
-            Ok((total, c, path, false, low(c)))
+            Ok((len, c, path, false, low(c)))
         }
         other => Err(format!("no computation for '{other}'")),
     }
 }
 
-/// Volume, area, segment volumes and mass, on the surface closed by faired patches.
-fn volumes(b: &Body, opts: &MeasureOptions, sheet: &mut Sheet, wanted: &dyn Fn(&str) -> bool) {
-    let Ok(mut closed) = Mesh::new(b.q.clone(), b.faces.to_vec()) else {
-        sheet
-            .warnings
-            .push("volume not measured: the surface could not be closed".into());
-        return;
+/// The surface closed by faired patches over its holes, with labels for the patch vertices
+/// spread from their rims.
+fn close_holes(
+    q: Vec<DVec3>,
+    faces: &[[u32; 3]],
+    parts14: &[i32],
+    iterations: usize,
+) -> (
+    Vec<DVec3>,
+    Vec<[u32; 3]>,
+    Vec<i32>,
+    bodymark_mesh::holes::FairFilled,
+) {
+    let n0 = q.len();
+    let mut closed = Mesh {
+        positions: q,
+        faces: faces.to_vec(),
+        ..Default::default()
     };
-    let fill = bodymark_mesh::holes::fill_holes_fair(&mut closed, opts.fill_iterations);
-    sheet.holes_filled = fill.filled.holes;
-    sheet.filled_area_m2 = fill.area * 1e-6;
-    let topo = bodymark_mesh::topology::Topology::new(&closed);
-    let mut common = Vec::new();
-    if fill.filled.holes > 0 {
-        common.push(format!(
-            "{} hole(s) filled first ({:.4} m2, the largest {:.4} m2)",
-            fill.filled.holes,
-            fill.area * 1e-6,
-            fill.largest * 1e-6
-        ));
-    }
-    if !topo.is_closed() || !topo.non_manifold_edges().is_empty() {
-        common.push(
-            "the surface is not closed and manifold even after filling: the volume is approximate"
-                .into(),
-        );
-    }
-    let conf = if topo.is_closed() { 1.0 } else { 0.5 }
-        * (1.0 - (fill.area / closed.area().max(1e-9)) * 5.0).clamp(0.2, 1.0);
-    // labels of the patch vertices: spread from the rims
-    let n0 = b.q.len();
-    let mut vlab: Vec<i32> = b.input.parts14.to_vec();
+    let fill = bodymark_mesh::holes::fill_holes_fair(&mut closed, iterations);
+    let mut vlab: Vec<i32> = parts14.to_vec();
     vlab.resize(closed.vertex_count(), -1);
     for _ in 0..64 {
         let mut changed = false;
@@ -1082,11 +1119,38 @@ fn volumes(b: &Body, opts: &MeasureOptions, sheet: &mut Sheet, wanted: &dyn Fn(&
             break;
         }
     }
-    let flab: Vec<i32> = closed
-        .faces
-        .iter()
-        .map(|t| majority(t.map(|v| vlab[v as usize])))
-        .collect();
+    (closed.positions, closed.faces, vlab, fill)
+}
+
+/// Volume, area, segment volumes and mass, on the surface closed by faired patches.
+fn volumes(b: &Body, sheet: &mut Sheet, wanted: &dyn Fn(&str) -> bool) {
+    let fill = b.fill;
+    sheet.holes_filled = fill.filled.holes;
+    sheet.filled_area_m2 = fill.area * 1e-6;
+    let closed = Mesh {
+        positions: b.q.clone(),
+        faces: b.faces.clone(),
+        ..Default::default()
+    };
+    let topo = bodymark_mesh::topology::Topology::new(&closed);
+    let mut common = Vec::new();
+    if fill.filled.holes > 0 {
+        common.push(format!(
+            "{} hole(s) filled first ({:.4} m2, the largest {:.4} m2)",
+            fill.filled.holes,
+            fill.area * 1e-6,
+            fill.largest * 1e-6
+        ));
+    }
+    if !topo.is_closed() || !topo.non_manifold_edges().is_empty() {
+        common.push(
+            "the surface is not closed and manifold even after filling: the volume is approximate"
+                .into(),
+        );
+    }
+    let conf = if topo.is_closed() { 1.0 } else { 0.5 }
+        * (1.0 - (fill.area / closed.area().max(1e-9)) * 5.0).clamp(0.2, 1.0);
+    let flab = &b.face_label;
     let total = volume::signed_volume(&closed.positions, &closed.faces) * 1e-6;
     let area = closed.area() * 1e-6;
     let mut push = |name: &str, value: f64, c: f64, extra: Vec<String>| {
@@ -1122,7 +1186,7 @@ fn volumes(b: &Body, opts: &MeasureOptions, sheet: &mut Sheet, wanted: &dyn Fn(&
             "assumes a whole-body density of {BODY_DENSITY_KG_PER_L} kg/L"
         )],
     );
-    let parts = volume::part_volumes(&closed.positions, &closed.faces, &flab, 14);
+    let parts = volume::part_volumes(&closed.positions, &closed.faces, flab, 14);
     for (p, v) in parts.iter().enumerate() {
         if let Some(name) = segment_volume_name(p) {
             if *v > 0.0 {
