@@ -474,10 +474,20 @@ fn run_directory(args: &Args, only: Option<&[String]>, g: &Global) -> anyhow::Re
         );
     }
     if !failed.is_empty() {
+        eprintln!(
+            "{} failed:",
+            super::output::plural(failed.len(), "mesh", "meshes")
+        );
         for (p, e) in &failed {
-            eprintln!("failed: {}: {e}", p.display());
+            let e = e.strip_prefix(&format!("{}: ", p.display())).unwrap_or(e);
+            eprintln!("  {}: {e}", p.display());
         }
-        bail!("{} of {} meshes failed", failed.len(), listing.meshes.len());
+        return Err(super::output::Failed(format!(
+            "{} of {} failed (listed above)",
+            failed.len(),
+            super::output::plural(listing.meshes.len(), "mesh", "meshes")
+        ))
+        .into());
     }
     Ok(())
 }

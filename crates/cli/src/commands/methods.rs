@@ -21,6 +21,10 @@ pub struct Args {
 
 /// Run `bodymark methods`.
 pub fn run(args: Args, _g: &Global) -> anyhow::Result<()> {
+    if args.markdown {
+        // only the table (docs/measurements.md)
+        return measurement_table(true);
+    }
     outln!("methods:");
     for m in bodymark_landmark::METHODS {
         let kind = match (m.train.is_some(), m.builtin.is_some()) {
@@ -45,42 +49,48 @@ pub fn run(args: Args, _g: &Global) -> anyhow::Result<()> {
         }
     }
     if args.measurements {
-        use bodymark_data::measurements::{Tolerance, MEASUREMENTS};
-        let tol = |t: Tolerance, unit: &str| match t {
-            Tolerance::Absolute(a) => format!("{a} {unit}"),
-            Tolerance::Relative(r) => format!("{}%", 100.0 * r),
-        };
-        if args.markdown {
-            outln!("| Measurement | Unit | Standard | How bodymark takes it | Landmarks | Allowable error |");
-            outln!("|---|---|---|---|---|---|");
-            for m in MEASUREMENTS {
-                outln!(
-                    "| `{}` | {} | {} | {} | {} | {} ({}) |",
-                    m.name,
-                    m.unit,
-                    m.standard,
-                    m.method,
-                    m.landmarks.join(", "),
-                    tol(m.tolerance, m.unit),
-                    m.tolerance_source
-                );
-            }
-        } else {
-            outln!("measurements:");
-            for m in MEASUREMENTS {
-                outln!(
-                    "  {:<20} {:<3} {} — {}",
-                    m.name,
-                    m.unit,
-                    m.standard,
-                    m.method
-                );
-                outln!(
-                    "  {:<20}     allowable error {}",
-                    "",
-                    tol(m.tolerance, m.unit)
-                );
-            }
+        measurement_table(false)?;
+    }
+    Ok(())
+}
+
+/// The measurement catalog, as text or as the Markdown table of docs/measurements.md.
+fn measurement_table(markdown: bool) -> anyhow::Result<()> {
+    use bodymark_data::measurements::{Tolerance, MEASUREMENTS};
+    let tol = |t: Tolerance, unit: &str| match t {
+        Tolerance::Absolute(a) => format!("{a} {unit}"),
+        Tolerance::Relative(r) => format!("{}%", 100.0 * r),
+    };
+    if markdown {
+        outln!("| Measurement | Unit | Standard | How bodymark takes it | Landmarks | Allowable error |");
+        outln!("|---|---|---|---|---|---|");
+        for m in MEASUREMENTS {
+            outln!(
+                "| `{}` | {} | {} | {} | {} | {} ({}) |",
+                m.name,
+                m.unit,
+                m.standard,
+                m.method,
+                m.landmarks.join(", "),
+                tol(m.tolerance, m.unit),
+                m.tolerance_source
+            );
+        }
+    } else {
+        outln!("measurements:");
+        for m in MEASUREMENTS {
+            outln!(
+                "  {:<20} {:<3} {} — {}",
+                m.name,
+                m.unit,
+                m.standard,
+                m.method
+            );
+            outln!(
+                "  {:<20}     allowable error {}",
+                "",
+                tol(m.tolerance, m.unit)
+            );
         }
     }
     Ok(())
