@@ -226,15 +226,16 @@ pub fn girth(
 /// z = 0.
 struct Body<'a> {
     input: &'a BodyInput<'a>,
-    /// Positions of the closed surface: the input's vertices, then the hole patches'. Tapes
-    /// are taken on the input's faces (a tape bridges a hole; a patch over a large hole can
-    /// bulge), volume and area on the closed surface.
+    /// Positions of the closed surface: the input's vertices, then the hole patches'.
     q: Vec<DVec3>,
     /// Faces of the closed surface: the input's, then the hole patches'.
     faces: Vec<[u32; 3]>,
     /// `parts14` label of every vertex of the closed surface (patches take their rims').
     vertex_label: Vec<i32>,
     face_label: Vec<i32>,
+    /// Faces tapes are taken on: the scan's own and the patches of small holes (a patch over
+    /// a large hole can bulge; a tape spans such a hole instead).
+    tape_face: Vec<bool>,
     fill: bodymark_mesh::holes::FairFilled,
     axes: [DVec3; 3],
     floor: f64,
@@ -348,8 +349,11 @@ impl<'a> Body<'a> {
                 "the body has no height along its up axis".into(),
             ));
         }
+        let tape_face =
+            small_patch_faces(&q, &faces, fill.filled.first_vertex, fill.filled.first_face);
         Ok(Body {
             input,
+            tape_face,
             q,
             faces,
             vertex_label,
@@ -388,8 +392,8 @@ impl<'a> Body<'a> {
     fn tape(&self, plane: &Plane, labels: &[i32], anchor: DVec3, radius: f64) -> Option<Tape> {
         girth(
             &self.q,
-            &self.faces[..self.fill.filled.first_face],
-            |f| labels.contains(&self.face_label[f]),
+            &self.faces,
+            |f| self.tape_face[f] && labels.contains(&self.face_label[f]),
             plane,
             anchor,
             radius,
@@ -519,6 +523,25 @@ impl<'a> Body<'a> {
         };
         band_chain(&t.corners, lo, hi, |p| p.z, &keep)
             .ok_or_else(|| "the mid-sagittal section does not span the levels".to_string())
+    }
+
+    /// The joint between segments `a` and `b`: the centre of the scan's faces that have
+    /// corners in both (the boundary ring between the two segments); `None` when they do not
+    /// touch.
+    fn joint(&self, a: i32, b: i32) -> Option<DVec3> {
+        let labels = self.input.parts14;
+        let n = self.input.mesh.faces.len();
+        let mut sum = DVec3::ZERO;
+        let mut count = 0usize;
+        for t in &self.faces[..n] {
+            let l = t.map(|v| labels[v as usize]);
+            if l.contains(&a) && l.contains(&b) {
+                sum +=
+                    (self.q[t[0] as usize] + self.q[t[1] as usize] + self.q[t[2] as usize]) / 3.0;
+                count += 1;
+            }
+        }
+        (count >= 3).then(|| sum / count as f64)
     }
 
     /// The principal axis of a limb segment, oriented from `from` towards `to`.
@@ -710,6 +733,13 @@ fn tape_quality(t: &Tape, c: f64) -> (f64, Vec<String>) {
 
 fn girth_result(t: Option<Tape>, c: f64, what: &str) -> Taken {
     let t = t.ok_or_else(|| format!("the section misses the {what}"))?;
+    if t.bridged > MAX_BRIDGED * t.length {
+        return Err(format!(
+            "the {what} section is mostly gaps (the tape would bridge {:.0}% of its {:.0} mm: holes, or the segments are wrong there)",
+            100.0 * t.bridged / t.length,
+            t.length
+        ));
+    }
     let (conf, w) = tape_quality(&t, c);
     Ok((t.length, conf, t.corners.clone(), true, w))
 }
@@ -858,12 +888,25 @@ fn take(b: &Body, name: &str) -> Taken {
             )?;
             let (ankle, _) = b.lm(&format!("ankle_{}", sfx(n)))?;
             let (cr, _) = b.lm("crotch")?;
-            let a1 = b
-                .limb_axis(THIGH[s], cr, knee)
-                .ok_or("the thigh segment is missing")?;
-            let a2 = b
-                .limb_axis(SHANK[s], knee, ankle)
-                .ok_or("the shank segment is missing")?;
+            // through the knee joint (the thigh–shank boundary; the landmarks' middle without
+            // one), the axes oriented by the segments as at the elbow
+            let joint = b.joint(THIGH[s], SHANK[s]);
+            let knee = joint.unwrap_or(knee);
+            let (a1, a2) = match (
+                joint,
+                b.part_centroid[THIGH[s] as usize],
+                b.part_centroid[SHANK[s] as usize],
+            ) {
+                (Some(j), Some(c1), Some(c2)) => {
+                    (b.limb_axis(THIGH[s], c1, j), b.limb_axis(SHANK[s], j, c2))
+                }
+                _ => (
+                    b.limb_axis(THIGH[s], cr, knee),
+                    b.limb_axis(SHANK[s], knee, ankle),
+                ),
+            };
+            let a1 = a1.ok_or("the thigh segment is missing")?;
+            let a2 = a2.ok_or("the shank segment is missing")?;
             let plane = Plane::new(knee, a1.1 + a2.1).ok_or("the leg axes are opposite")?;
             // anchor on the axis: the knee point moved to the segments' axis line
             let anchor = a2.0 + a2.1 * (knee - a2.0).dot(a2.1);
@@ -925,12 +968,27 @@ fn take(b: &Body, name: &str) -> Taken {
                 &format!("elbow_inner_{}", sfx(n)),
             )?;
             let (wr, _) = b.lm(&format!("wrist_{}", sfx(n)))?;
-            let a1 = b
-                .limb_axis(UPPER_ARM[s], ac, el)
-                .ok_or("the upper arm segment is missing")?;
-            let a2 = b
-                .limb_axis(FOREARM[s], el, wr)
-                .ok_or("the forearm segment is missing")?;
+            // through the elbow joint (the upper arm–forearm boundary), perpendicular to the
+            // mean of the two axes, each oriented towards the joint's far side by the
+            // segments themselves (centroid → joint → centroid), not by the landmarks
+            let joint = b.joint(UPPER_ARM[s], FOREARM[s]);
+            let el = joint.unwrap_or(el);
+            let (a1, a2) = match (
+                joint,
+                b.part_centroid[UPPER_ARM[s] as usize],
+                b.part_centroid[FOREARM[s] as usize],
+            ) {
+                (Some(j), Some(c1), Some(c2)) => (
+                    b.limb_axis(UPPER_ARM[s], c1, j),
+                    b.limb_axis(FOREARM[s], j, c2),
+                ),
+                _ => (
+                    b.limb_axis(UPPER_ARM[s], ac, el),
+                    b.limb_axis(FOREARM[s], el, wr),
+                ),
+            };
+            let a1 = a1.ok_or("the upper arm segment is missing")?;
+            let a2 = a2.ok_or("the forearm segment is missing")?;
             let plane = Plane::new(el, a1.1 + a2.1).ok_or("the arm axes are opposite")?;
             let anchor = a2.0 + a2.1 * (el - a2.0).dot(a2.1);
             girth_result(
@@ -1080,6 +1138,60 @@ fn take(b: &Body, name: &str) -> Taken {
     }
 }
 
+/// Which faces tapes may cross: every face of the scan, and the faces of hole patches of at
+/// most [`SMALL_PATCH`] of the surface's area (the many small holes of a scan, where the faired
+/// patch is close to the missing surface; a tape spans the large ones).
+fn small_patch_faces(
+    q: &[DVec3],
+    faces: &[[u32; 3]],
+    first_vertex: usize,
+    first_face: usize,
+) -> Vec<bool> {
+    let area = |t: &[u32; 3]| {
+        let (a, b, c) = (q[t[0] as usize], q[t[1] as usize], q[t[2] as usize]);
+        (b - a).cross(c - a).length() / 2.0
+    };
+    let total: f64 = faces.iter().map(area).sum();
+    let mut ok = vec![true; faces.len()];
+    // patches: faces joined through their synthetic vertices (each hole's cap is appended in
+    // one piece)
+    let mut owner: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
+    let mut patch_of = vec![usize::MAX; faces.len()];
+    let mut patch_area: Vec<f64> = Vec::new();
+    for f in first_face..faces.len() {
+        let syn = faces[f]
+            .iter()
+            .copied()
+            .find(|&v| v as usize >= first_vertex);
+        let k = match syn.and_then(|v| owner.get(&v).copied()) {
+            Some(k) => k,
+            None => {
+                patch_area.push(0.0);
+                patch_area.len() - 1
+            }
+        };
+        for &v in &faces[f] {
+            if v as usize >= first_vertex {
+                owner.insert(v, k);
+            }
+        }
+        patch_of[f] = k;
+        patch_area[k] += area(&faces[f]);
+    }
+    for f in first_face..faces.len() {
+        ok[f] = patch_area[patch_of[f]] <= SMALL_PATCH * total;
+    }
+    ok
+}
+
+/// The largest share of a tape that may span gaps; a girth whose tape would bridge more is
+/// not taken (left out with a warning) rather than reported wrong.
+pub const MAX_BRIDGED: f64 = 0.5;
+
+/// Largest hole patch, as a share of the surface's area, that tapes cross (0.2%: about
+/// 30 cm² on an adult).
+pub const SMALL_PATCH: f64 = 0.002;
+
 /// The surface closed by faired patches over its holes, with labels for the patch vertices
 /// spread from their rims.
 fn close_holes(
@@ -1193,5 +1305,63 @@ fn volumes(b: &Body, sheet: &mut Sheet, wanted: &dyn Fn(&str) -> bool) {
                 push(name, v * 1e-6, conf, Vec::new());
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tape(length: f64, bridged: f64) -> Tape {
+        Tape {
+            length,
+            corners: Vec::new(),
+            bridged,
+        }
+    }
+
+    #[test]
+    fn a_band_of_a_square_gives_its_two_sides_without_the_cuts() {
+        // unit square in the x-y plane, clipped to 0.25 <= y <= 0.75: the chains on x = 0 and
+        // x = 1 are 0.5 each; the cuts on y = 0.25 and y = 0.75 are left out
+        let sq = [
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+        ];
+        let c = clip_band(&sq, 0.25, 0.75, |p| p.y);
+        assert_eq!(c.len(), 4);
+        let (len, path) = band_chain(&sq, 0.25, 0.75, |p| p.y, &|m, c| m.x > c.x).unwrap();
+        assert!(
+            (len - 0.5).abs() < 1e-12 && path.iter().all(|p| p.x == 1.0),
+            "{len} {path:?}"
+        );
+        let (all, _) = band_chain(&sq, 0.25, 0.75, |p| p.y, &|_, _| true).unwrap();
+        assert!((all - 1.0).abs() < 1e-12);
+        // open band below: the bottom edge and both sides up to the cut
+        let (low, _) = band_chain(&sq, f64::NEG_INFINITY, 0.5, |p| p.y, &|_, _| true).unwrap();
+        assert!((low - 2.0).abs() < 1e-12, "{low}");
+    }
+
+    #[test]
+    fn searches_prefer_tapes_that_follow_the_surface_and_bridged_girths_are_refused() {
+        let t = vec![
+            (tape(500.0, 0.0), 1.0),
+            (tape(400.0, 100.0), 2.0),
+            (tape(450.0, 10.0), 3.0),
+        ];
+        // the smallest is 400 but bridges 25%: 450 is taken
+        assert_eq!(pick(t.clone(), false).unwrap().1, 3.0);
+        assert_eq!(pick(t, true).unwrap().1, 1.0);
+        // when all bridge, the extreme of all
+        let t = vec![(tape(500.0, 200.0), 1.0), (tape(400.0, 100.0), 2.0)];
+        assert_eq!(pick(t, false).unwrap().1, 2.0);
+        assert!(girth_result(Some(tape(300.0, 200.0)), 1.0, "elbow").is_err());
+        let ok = girth_result(Some(tape(300.0, 90.0)), 1.0, "elbow").unwrap();
+        assert!(
+            ok.1 < 1.0 && !ok.4.is_empty(),
+            "a tape bridging 30% is doubted"
+        );
     }
 }
