@@ -8,7 +8,6 @@
 //! that cap with opposite orientations, so the part volumes add up to the whole.
 
 use bodymark_mesh::DVec3;
-use std::collections::HashMap;
 
 /// Signed volume of the tetrahedron `(o, a, b, c)` times 6.
 fn tet6(o: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
@@ -42,58 +41,22 @@ pub fn part_volumes(
 ) -> Vec<f64> {
     let o = positions.first().copied().unwrap_or(DVec3::ZERO);
     let mut vol = vec![0.0; labels];
-    // directed half-edges of each label's faces
-    let mut half: Vec<HashMap<(u32, u32), u32>> = vec![HashMap::new(); labels];
+    let mut part_faces: Vec<Vec<[u32; 3]>> = vec![Vec::new(); labels];
     for (t, &l) in faces.iter().zip(face_label) {
         if l < 0 || l as usize >= labels {
             continue;
         }
-        let l = l as usize;
         let p = t.map(|v| positions[v as usize]);
-        vol[l] += tet6(o, p[0], p[1], p[2]);
-        for k in 0..3 {
-            *half[l].entry((t[k], t[(k + 1) % 3])).or_insert(0) += 1;
-        }
+        vol[l as usize] += tet6(o, p[0], p[1], p[2]);
+        part_faces[l as usize].push(*t);
     }
     for l in 0..labels {
-        // boundary half-edges of the part: no twin inside the part
-        let mut next: HashMap<u32, Vec<u32>> = HashMap::new();
-        let mut edges: Vec<(u32, u32)> = half[l]
-            .keys()
-            .filter(|&&(a, b)| !half[l].contains_key(&(b, a)))
-            .copied()
-            .collect();
-        edges.sort_unstable();
-        for &(a, b) in &edges {
-            next.entry(a).or_default().push(b);
-        }
-        let mut used: HashMap<(u32, u32), bool> = edges.iter().map(|&e| (e, false)).collect();
-        for &(a0, b0) in &edges {
-            if used[&(a0, b0)] {
-                continue;
-            }
-            // walk one cycle of the boundary
-            let mut cycle = vec![(a0, b0)];
-            used.insert((a0, b0), true);
-            let mut cur = b0;
-            while cur != a0 && cycle.len() <= edges.len() {
-                let Some(n) = next
-                    .get(&cur)
-                    .and_then(|c| c.iter().copied().find(|&n| !used[&(cur, n)]))
-                else {
-                    break;
-                };
-                used.insert((cur, n), true);
-                cycle.push((cur, n));
-                cur = n;
-            }
-            let c = cycle
-                .iter()
-                .map(|&(a, _)| positions[a as usize])
-                .sum::<DVec3>()
-                / cycle.len() as f64;
-            // the cap runs against the boundary: triangles (c, b, a)
-            for &(a, b) in &cycle {
+        // each boundary loop of the part capped by a fan from its centroid, against the
+        // boundary's direction: triangles (c, b, a)
+        for lp in bodymark_mesh::holes::face_boundary_loops(&part_faces[l]) {
+            let c = lp.iter().map(|&v| positions[v as usize]).sum::<DVec3>() / lp.len() as f64;
+            for k in 0..lp.len() {
+                let (a, b) = (lp[k], lp[(k + 1) % lp.len()]);
                 vol[l] += tet6(o, c, positions[b as usize], positions[a as usize]);
             }
         }

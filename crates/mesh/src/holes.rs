@@ -29,8 +29,14 @@ pub struct Filled {
 /// consecutive `a, b` on a loop some face holds the half-edge `a → b` and none holds `b → a`.
 /// Chains that do not close (non-manifold rims) are left out.
 pub fn boundary_loops(mesh: &Mesh) -> Vec<Vec<u32>> {
-    let mut half: HashMap<(u32, u32), u32> = HashMap::with_capacity(mesh.faces.len() * 3);
-    for t in &mesh.faces {
+    face_boundary_loops(&mesh.faces)
+}
+
+/// [`boundary_loops`] of any set of faces (a labelled part of a mesh, say): the closed loops
+/// of its boundary half-edges, in the direction of the faces.
+pub fn face_boundary_loops(faces: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    let mut half: HashMap<(u32, u32), u32> = HashMap::with_capacity(faces.len() * 3);
+    for t in faces {
         for k in 0..3 {
             *half.entry((t[k], t[(k + 1) % 3])).or_insert(0) += 1;
         }
