@@ -14,6 +14,7 @@ mod error;
 pub mod model;
 pub mod phds;
 pub mod registry;
+pub mod scan;
 mod types;
 
 pub use error::{Error, Result};

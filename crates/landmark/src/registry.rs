@@ -29,6 +29,7 @@ pub static METHODS: &[Method] = &[
     crate::phds::PHDS,
     crate::baselines::RANDOM_VERTEX,
     crate::baselines::TEMPLATE_NN,
+    crate::scan::SCAN,
 ];
 
 /// The names of all methods, comma-separated, for messages.
