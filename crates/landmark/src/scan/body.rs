@@ -61,6 +61,8 @@ pub struct Loop {
     pub group: Group,
     /// The mean of `lf`.
     pub centre: [f64; 2],
+    /// How many of the sampled points fell on each group.
+    pub votes: Vec<(Group, usize)>,
 }
 
 impl Loop {
@@ -198,8 +200,17 @@ impl<'a> Body<'a> {
                     lf.iter().map(|p| p[0]).sum::<f64>() / n,
                     lf.iter().map(|p| p[1]).sum::<f64>() / n,
                 ];
-                let group = self.majority(&piece.points);
+                let votes = self.votes(&piece.points);
+                let mut group = (Group::None, 0);
+                for v in &votes {
+                    // ties go to the group seen first (deterministic)
+                    if v.1 > group.1 {
+                        group = *v;
+                    }
+                }
+                let group = group.0;
                 Loop {
+                    votes,
                     points: piece.points,
                     lf,
                     closed: piece.closed,
@@ -210,7 +221,7 @@ impl<'a> Body<'a> {
             .collect()
     }
 
-    fn majority(&self, points: &[DVec3]) -> Group {
+    fn votes(&self, points: &[DVec3]) -> Vec<(Group, usize)> {
         let step = points.len().div_ceil(24).max(1);
         let mut votes: Vec<(Group, usize)> = Vec::new();
         for p in points.iter().step_by(step) {
@@ -223,14 +234,7 @@ impl<'a> Body<'a> {
                 None => votes.push((g, 1)),
             }
         }
-        // ties go to the group seen first (deterministic)
-        let mut best = (Group::None, 0);
-        for v in votes {
-            if v.1 > best.1 {
-                best = v;
-            }
-        }
-        best.0
+        votes
     }
 }
 

@@ -13,6 +13,9 @@ use bodymark_mesh::{DVec3, SurfacePoint};
 const STEP: f64 = 0.005;
 /// Bisection steps that refine a branching level (each halves the bracket; 10 → S/200/1024).
 const BISECT: usize = 10;
+/// Closest approach of an arm's loop to the trunk's below the armpit under which the arm
+/// counts as touching the body (fraction of stature; 0.0015 S is 2.5 mm on a 1.7 m body).
+const TOUCH: f64 = 0.0015;
 
 /// The slice features of one body: the levels the landmarks are placed from.
 #[derive(Debug, Clone)]
@@ -36,8 +39,6 @@ pub struct Features {
     pub waist: f64,
     /// Level of the widest torso-and-legs slice between crotch and waist.
     pub hip: f64,
-    /// Level of the narrowest slice of each leg above the foot.
-    pub ankle: [f64; 2],
 }
 
 fn refuse(why: impl Into<String>) -> Error {
@@ -132,8 +133,8 @@ pub fn check_posture(body: &Body, skeleton: &bodymark_segment::Skeleton) -> Resu
     let depth = (fmax - fmin) / s;
     if depth > 0.5 {
         return Err(refuse(format!(
-            "the body is {:.0}% of its height deep along the front axis (standing: under 40%): \
-             sitting, crouching, kneeling or bending",
+            "the body is {:.0}% of its height deep along the front axis (standing bodies: under \
+             50%): sitting, crouching, kneeling, bending or striding",
             depth * 100.0
         )));
     }
@@ -193,6 +194,48 @@ pub fn features(body: &Body) -> Result<Features> {
                  (arms against the body, raised, or crossed)"
             ))
         })?;
+        // the arm must hang from the armpit: reach well below it, and not far above it
+        let (lo, hi) = (0..body.mesh.vertex_count())
+            .filter(|&v| body.groups[v] == Group::Arm(side))
+            .map(|v| body.coords(body.mesh.positions[v]).z)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| (a.min(z), b.max(z)));
+        if lo > h - 0.08 * s || hi > h + 0.15 * s {
+            return Err(refuse(format!(
+                "the {name} arm does not hang from the armpit (it reaches from {:.0}% to {:.0}% \
+                 of stature around an armpit at {:.0}%): arms raised, horizontal or bent up",
+                100.0 * lo / s,
+                100.0 * hi / s,
+                100.0 * h / s
+            )));
+        }
+        // ... and touch the body nowhere below it (hands on the hips, arms folded)
+        let mut k = h - 0.04 * s;
+        while k > lo.max(0.25 * s) {
+            let loops = body.slice(k);
+            let merged = loops.iter().any(|l| {
+                matches!(l.group, Group::Torso | Group::Leg(_))
+                    && l.votes.iter().any(|v| v.0 == Group::Arm(side) && v.1 >= 2)
+            });
+            let trunk = loops
+                .iter()
+                .filter(|l| matches!(l.group, Group::Torso | Group::Leg(_)));
+            // (the upper arm of a relaxed pose hangs close to the chest: only the forearm and
+            // hand, more than 0.1 S below the armpit, are held to the clearance)
+            let close = k < h - 0.1 * s
+                && loops
+                .iter()
+                .filter(|l| l.group == Group::Arm(side))
+                .any(|a| trunk.clone().any(|t| closest_pair(a, t).2 < TOUCH * s));
+            let touching = merged || close;
+            if touching {
+                return Err(refuse(format!(
+                    "the {name} arm touches the body {:.0}% of stature above the floor \
+                     (hands on the hips, arms folded or against the body)",
+                    100.0 * k / s
+                )));
+            }
+            k -= 0.01 * s;
+        }
         let loops = body.slice(h);
         let (arm, torso) = (
             largest(&loops, Group::Arm(side)).expect("apart"),
@@ -256,14 +299,6 @@ pub fn features(body: &Body) -> Result<Features> {
         (hi > lo).then(|| -(hi - lo))
     };
     let hip = argmin_level(body, ch - 0.01 * s, waist, STEP, width).unwrap_or(ch);
-    // Ankles: the narrowest slice of each leg above the foot.
-    let mut ankle = [0.0; 2];
-    for side in 0..2 {
-        ankle[side] = argmin_level(body, 0.025 * s, 0.12 * s, STEP / 2.0, |l| {
-            largest(l, Group::Leg(side)).map(Loop::girth)
-        })
-        .ok_or_else(|| refuse(format!("no {} ankle slice found", ["left", "right"][side])))?;
-    }
     Ok(Features {
         stature: s,
         top_vertex,
@@ -273,7 +308,6 @@ pub fn features(body: &Body) -> Result<Features> {
         neck,
         waist,
         hip,
-        ankle,
     })
 }
 
@@ -315,8 +349,16 @@ pub fn place(body: &Body, f: &Features, p: &ScanParams, name: &str) -> Option<Pl
     let at = |pos: DVec3, c: f64| body.snap(pos).map(|(sp, x)| (sp, x, c));
     match name {
         "head_top" => {
-            let v = f.top_vertex as usize;
-            at(body.mesh.positions[v], 1.0)
+            // the vertex: down the vertical through the centre of the head's top slice
+            let loops = body.slice(s - 0.04 * s);
+            let hit = central(&loops).and_then(|c| {
+                let from = body.point(c.centre[0], c.centre[1] + p.head_df * s, 1.1 * s);
+                body.cast(from, -body.up)
+            });
+            match hit {
+                Some((sp, x)) if body.coords(x).z > s - 0.04 * s => Some((sp, x, 1.0)),
+                _ => at(body.mesh.positions[f.top_vertex as usize], 0.8),
+            }
         }
         "neck_front" | "neck_back" => {
             let (dh, dir) = if name == "neck_front" {
@@ -369,7 +411,10 @@ pub fn place(body: &Body, f: &Features, p: &ScanParams, name: &str) -> Option<Pl
             at(x, c)
         }
         "waist_l" | "waist_r" => {
-            let loops = body.slice(f.waist + p.waist_dh * s);
+            let ax = 0.5 * (f.axilla[0].0 + f.axilla[1].0);
+            let ruled = f.crotch.0 + p.waist_fraction * (ax - f.crotch.0);
+            let level = (1.0 - p.waist_blend) * f.waist + p.waist_blend * ruled;
+            let loops = body.slice(level + p.waist_dh * s);
             let t = largest(&loops, Group::Torso)?;
             let best = t
                 .crossings(1, t.centre[1] + p.waist_df * s)
@@ -380,16 +425,24 @@ pub fn place(body: &Body, f: &Features, p: &ScanParams, name: &str) -> Option<Pl
             at(best, 0.8)
         }
         "hip_l" | "hip_r" => {
-            let loops = body.slice(f.hip + p.hip_dh * s);
+            let ax = 0.5 * (f.axilla[0].0 + f.axilla[1].0);
+            let ruled = f.crotch.0 + p.hip_fraction * (ax - f.crotch.0);
+            let level = (1.0 - p.hip_blend) * f.hip + p.hip_blend * ruled;
+            let loops = body.slice(level + p.hip_dh * s);
             let mut best: Option<(f64, DVec3)> = None;
             for l in loops
                 .iter()
                 .filter(|l| matches!(l.group, Group::Torso | Group::Leg(_)))
             {
                 let i = l.extreme([sg, 0.0]);
-                let v = l.lf[i][0] * sg;
+                let cand = l
+                    .crossings(1, l.centre[1] + p.hip_df * s)
+                    .into_iter()
+                    .max_by(|a, b| (a.0 * sg).total_cmp(&(b.0 * sg)))
+                    .unwrap_or((l.lf[i][0], l.points[i]));
+                let v = cand.0 * sg;
                 if best.is_none_or(|b| v > b.0) {
-                    best = Some((v, l.points[i]));
+                    best = Some((v, cand.1));
                 }
             }
             at(best?.1, 0.7)
@@ -401,14 +454,19 @@ pub fn place(body: &Body, f: &Features, p: &ScanParams, name: &str) -> Option<Pl
             at(l.points[i], 0.7)
         }
         "ankle_l" | "ankle_r" => {
-            let loops = body.slice(f.ankle[side] + p.ankle_dh * s);
-            let l = largest(&loops, Group::Leg(side))?;
+            let loops = body.slice(f.crotch.0 * p.ankle_fraction);
+            let l = largest(&loops, Group::Leg(side))
+                .or_else(|| loops.iter().find(|l| l.group == Group::Leg(side)))?;
             let i = l.extreme([sg, p.ankle_front]);
             at(l.points[i], 0.7)
         }
         "heel_l" | "heel_r" | "toe_l" | "toe_r" => {
             let dir = if name.starts_with("toe") { 1.0 } else { -1.0 };
-            let hmax = if dir > 0.0 { p.toe_hmax } else { p.heel_hmax } * s;
+            let bottom = (0..body.mesh.vertex_count())
+                .filter(|&v| body.groups[v] == Group::Leg(side))
+                .map(|v| body.coords(body.mesh.positions[v]).z)
+                .fold(f64::INFINITY, f64::min);
+            let hmax = bottom + if dir > 0.0 { p.toe_hmax } else { p.heel_hmax } * s;
             let lat = if dir > 0.0 { -p.toe_medial } else { 0.0 };
             let mut best: Option<(f64, usize)> = None;
             for (v, pos) in body.mesh.positions.iter().enumerate() {

@@ -269,6 +269,7 @@ impl Landmarker for Scan {
         let body = Body::new(mesh, &seg.frame, &seg.parts14);
         detect::check_posture(&body, &seg.skeleton)?;
         let f = detect::features(&body)?;
+        log::debug!("scan features: {f:?}");
         lap("slices", &mut timings);
         let cs = seg.confidence.segmentation.clamp(0.0, 1.0);
         let cf = seg.confidence.frame.clamp(0.0, 1.0);

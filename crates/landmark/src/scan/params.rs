@@ -8,6 +8,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct ScanParams {
+    /// Forward shift of the vertical ray through the head's top slice that finds the vertex.
+    pub head_df: f64,
     /// Slice of `neck_front` above the narrowest neck slice.
     pub neck_front_dh: f64,
     /// Slice of `neck_back` above the narrowest neck slice.
@@ -26,16 +28,26 @@ pub struct ScanParams {
     pub axilla_df: f64,
     /// Slice of `waist` above the narrowest torso slice.
     pub waist_dh: f64,
+    /// Waist level of the rule, as a fraction of the way from the crotch to the axillae.
+    pub waist_fraction: f64,
+    /// Weight of that rule against the narrowest torso slice (0: the slice alone).
+    pub waist_blend: f64,
+    /// Hip level of the rule, as a fraction of the way from the crotch to the axillae.
+    pub hip_fraction: f64,
+    /// Weight of that rule against the widest hip slice (0: the slice alone).
+    pub hip_blend: f64,
     /// Forward shift of the coronal line whose lateral crossings are `waist_l/r`.
     pub waist_df: f64,
     /// Slice of `hip` above the widest hip slice.
     pub hip_dh: f64,
+    /// Forward shift of the coronal line whose lateral crossings are `hip_l/r`.
+    pub hip_df: f64,
     /// Knee slice as a fraction of the crotch height.
     pub knee_fraction: f64,
     /// Lateral component (per unit of front) of the direction whose extreme is the knee cap.
     pub knee_lateral: f64,
-    /// Slice of `ankle` above the narrowest leg slice over the foot.
-    pub ankle_dh: f64,
+    /// Ankle slice as a fraction of the crotch height.
+    pub ankle_fraction: f64,
     /// Front component (per unit of lateral) of the direction whose extreme is the malleolus.
     pub ankle_front: f64,
     /// Highest level (fraction of stature) of foot vertices that can be the heel.
@@ -53,6 +65,7 @@ pub struct ScanParams {
 impl Default for ScanParams {
     fn default() -> Self {
         ScanParams {
+            head_df: 0.0,
             neck_front_dh: -0.03,
             neck_back_dh: 0.0,
             crotch_df: 0.0,
@@ -63,10 +76,15 @@ impl Default for ScanParams {
             axilla_df: 0.0,
             waist_dh: 0.0,
             waist_df: 0.0,
+            waist_fraction: 0.55,
+            waist_blend: 0.0,
+            hip_fraction: 0.05,
+            hip_blend: 0.0,
+            hip_df: 0.0,
             hip_dh: 0.0,
             knee_fraction: 0.6,
             knee_lateral: 0.0,
-            ankle_dh: -0.01,
+            ankle_fraction: 0.09,
             ankle_front: 0.0,
             heel_hmax: 0.05,
             toe_hmax: 0.05,
@@ -91,6 +109,12 @@ pub struct Tunable {
 
 /// Every searched parameter (§4.3), grouped by the landmarks it moves.
 pub const TUNABLES: &[Tunable] = &[
+    Tunable {
+        name: "head_df",
+        landmarks: &["head_top"],
+        lo: -0.04,
+        hi: 0.04,
+    },
     Tunable {
         name: "neck_front_dh",
         landmarks: &["neck_front"],
@@ -146,6 +170,30 @@ pub const TUNABLES: &[Tunable] = &[
         hi: 0.06,
     },
     Tunable {
+        name: "waist_fraction",
+        landmarks: &["waist_l", "waist_r"],
+        lo: 0.3,
+        hi: 0.8,
+    },
+    Tunable {
+        name: "waist_blend",
+        landmarks: &["waist_l", "waist_r"],
+        lo: 0.0,
+        hi: 1.0,
+    },
+    Tunable {
+        name: "hip_fraction",
+        landmarks: &["hip_l", "hip_r"],
+        lo: -0.1,
+        hi: 0.4,
+    },
+    Tunable {
+        name: "hip_blend",
+        landmarks: &["hip_l", "hip_r"],
+        lo: 0.0,
+        hi: 1.0,
+    },
+    Tunable {
         name: "waist_df",
         landmarks: &["waist_l", "waist_r"],
         lo: -0.04,
@@ -155,7 +203,13 @@ pub const TUNABLES: &[Tunable] = &[
         name: "hip_dh",
         landmarks: &["hip_l", "hip_r"],
         lo: -0.06,
-        hi: 0.06,
+        hi: 0.12,
+    },
+    Tunable {
+        name: "hip_df",
+        landmarks: &["hip_l", "hip_r"],
+        lo: -0.05,
+        hi: 0.05,
     },
     Tunable {
         name: "knee_fraction",
@@ -170,10 +224,10 @@ pub const TUNABLES: &[Tunable] = &[
         hi: 0.6,
     },
     Tunable {
-        name: "ankle_dh",
+        name: "ankle_fraction",
         landmarks: &["ankle_l", "ankle_r"],
-        lo: -0.04,
-        hi: 0.03,
+        lo: 0.03,
+        hi: 0.2,
     },
     Tunable {
         name: "ankle_front",
@@ -209,7 +263,7 @@ pub const TUNABLES: &[Tunable] = &[
         name: "navel_depth",
         landmarks: &["navel"],
         lo: 0.0,
-        hi: 0.02,
+        hi: 0.05,
     },
 ];
 
