@@ -31,22 +31,25 @@ fn generator(model: &BodyModel, pose: PoseFamily) -> Generator<'_> {
     )
 }
 
-/// Tolerances (metres, synthetic bodies are in metres): about 2.5× the mean error of the
-/// built-in parameters on 30 held-out bodies (`reports/scan/README.md`).
-const TOLERANCE: [(&str, f64); 13] = [
+/// Tolerances (metres; synthetic bodies are in metres): a little above the largest error of
+/// the built-in parameters on the 30 held-out bodies of `reports/scan/README.md`.
+const TOLERANCE: [(&str, f64); 16] = [
     ("head_top", 0.05),
-    ("neck_front", 0.06),
-    ("neck_back", 0.08),
-    ("crotch", 0.06),
+    ("neck_front", 0.05),
+    ("neck_back", 0.06),
+    ("crotch", 0.07),
     ("acromion_l", 0.07),
     ("acromion_r", 0.07),
-    ("axilla_l", 0.07),
-    ("axilla_r", 0.07),
-    ("waist_l", 0.08),
-    ("waist_r", 0.08),
-    ("heel_l", 0.05),
-    ("heel_r", 0.05),
-    ("knee_l", 0.08),
+    ("axilla_l", 0.06),
+    ("axilla_r", 0.06),
+    ("waist_l", 0.07),
+    ("waist_r", 0.07),
+    ("knee_l", 0.07),
+    ("knee_r", 0.07),
+    ("heel_l", 0.04),
+    ("heel_r", 0.04),
+    ("toe_l", 0.02),
+    ("toe_r", 0.02),
 ];
 
 #[test]
@@ -66,7 +69,11 @@ fn a_pose_landmarks_are_within_tolerance() {
     for i in 0..3 {
         let s = gen.sample(4242, i).expect("sample");
         let pred = scan.predict(&s.mesh).expect("an A-pose body is accepted");
-        assert_eq!(pred.landmarks.len(), scan.landmarks().len(), "every landmark placed");
+        assert_eq!(
+            pred.landmarks.len(),
+            scan.landmarks().len(),
+            "every landmark placed"
+        );
         for d in &pred.landmarks {
             assert!((0.0..=1.0).contains(&d.confidence));
             let truth = s.landmarks.iter().find(|t| t.0 == d.name).expect("truth").2;
@@ -74,12 +81,18 @@ fn a_pose_landmarks_are_within_tolerance() {
             sum += e;
             n += 1;
             if let Some((_, tol)) = TOLERANCE.iter().find(|t| t.0 == d.name) {
-                assert!(e < *tol, "body {i}: {} is {:.0} mm off (tolerance {:.0} mm)", d.name, e * 1e3, tol * 1e3);
+                assert!(
+                    e < *tol,
+                    "body {i}: {} is {:.0} mm off (tolerance {:.0} mm)",
+                    d.name,
+                    e * 1e3,
+                    tol * 1e3
+                );
             }
         }
     }
     let mean = sum / n as f64;
-    assert!(mean < 0.045, "mean error {:.1} mm", mean * 1e3);
+    assert!(mean < 0.025, "mean error {:.1} mm", mean * 1e3);
 }
 
 fn refusal(scan: &dyn Landmarker, mesh: &bodymark_mesh::Mesh) -> String {
@@ -115,8 +128,16 @@ fn a_sphere_is_refused() {
 fn the_parameters_round_trip_and_name_every_tunable() {
     let p = ScanParams::default();
     for t in bodymark_landmark::scan::params::TUNABLES {
-        let v = p.get(t.name).unwrap_or_else(|| panic!("{} is a field", t.name));
-        assert!(v >= t.lo && v <= t.hi, "{} default {v} outside [{}, {}]", t.name, t.lo, t.hi);
+        let v = p
+            .get(t.name)
+            .unwrap_or_else(|| panic!("{} is a field", t.name));
+        assert!(
+            v >= t.lo && v <= t.hi,
+            "{} default {v} outside [{}, {}]",
+            t.name,
+            t.lo,
+            t.hi
+        );
         for l in t.landmarks {
             assert!(detect::LANDMARKS.contains(l), "{l}");
             assert!(bodymark_data::catalog::landmark_index(l).is_some(), "{l}");
@@ -142,15 +163,25 @@ fn the_search_finds_the_minimum_of_a_known_error() {
             .unwrap();
         t.lo + 0.37 * (t.hi - t.lo)
     };
-    let fitted = bodymark_landmark::scan::params::coordinate_search(&ScanParams::default(), 11, 3, |p, _| {
-        bodymark_landmark::scan::params::TUNABLES
-            .iter()
-            .map(|t| (p.get(t.name).unwrap() - target(t.name)).abs() / (t.hi - t.lo))
-            .sum()
-    });
+    let fitted = bodymark_landmark::scan::params::coordinate_search(
+        &ScanParams::default(),
+        11,
+        3,
+        |p, _| {
+            bodymark_landmark::scan::params::TUNABLES
+                .iter()
+                .map(|t| (p.get(t.name).unwrap() - target(t.name)).abs() / (t.hi - t.lo))
+                .sum()
+        },
+    );
     for t in bodymark_landmark::scan::params::TUNABLES {
         let v = fitted.get(t.name).unwrap();
-        assert!((v - target(t.name)).abs() < 0.02 * (t.hi - t.lo), "{}: {v} vs {}", t.name, target(t.name));
+        assert!(
+            (v - target(t.name)).abs() < 0.02 * (t.hi - t.lo),
+            "{}: {v} vs {}",
+            t.name,
+            target(t.name)
+        );
     }
 }
 
@@ -167,13 +198,20 @@ fn training_through_the_registry_moves_the_parameters_and_is_deterministic() {
     for (k, v) in [("grid", 5), ("rounds", 0), ("passes", 1)] {
         opts.settings.insert(k.into(), serde_json::json!(v));
     }
-    let train = bodymark_landmark::method("scan").unwrap().train.expect("trainable");
+    let train = bodymark_landmark::method("scan")
+        .unwrap()
+        .train
+        .expect("trainable");
     let a = train(&ds, &opts).unwrap().to_model().unwrap();
     let b = train(&ds, &opts).unwrap().to_model().unwrap();
     assert_eq!(a.payload, b.payload, "deterministic");
     assert_eq!(a.header.training.samples, 3);
     let fitted: ScanParams = serde_json::from_slice(&a.payload).unwrap();
-    assert_ne!(fitted, ScanParams::default(), "the search moved some parameter");
+    assert_ne!(
+        fitted,
+        ScanParams::default(),
+        "the search moved some parameter"
+    );
     opts.settings.insert("bogus".into(), serde_json::json!(1));
     assert!(matches!(train(&ds, &opts), Err(Error::Training(_))));
 }

@@ -169,7 +169,7 @@ pub fn check_posture(body: &Body, skeleton: &bodymark_segment::Skeleton) -> Resu
 /// Find the slice features of a body (§4.2), or refuse a body far from the reference posture.
 pub fn features(body: &Body) -> Result<Features> {
     let s = body.stature;
-    if !(s > 0.0) {
+    if s.is_nan() || s <= 0.0 {
         return Err(refuse("the mesh has no height"));
     }
     let top_vertex = (0..body.mesh.vertex_count())
@@ -198,7 +198,9 @@ pub fn features(body: &Body) -> Result<Features> {
         let (lo, hi) = (0..body.mesh.vertex_count())
             .filter(|&v| body.groups[v] == Group::Arm(side))
             .map(|v| body.coords(body.mesh.positions[v]).z)
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| (a.min(z), b.max(z)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
+                (a.min(z), b.max(z))
+            });
         if lo > h - 0.08 * s || hi > h + 0.15 * s {
             return Err(refuse(format!(
                 "the {name} arm does not hang from the armpit (it reaches from {:.0}% to {:.0}% \
@@ -223,9 +225,9 @@ pub fn features(body: &Body) -> Result<Features> {
             // hand, more than 0.1 S below the armpit, are held to the clearance)
             let close = k < h - 0.1 * s
                 && loops
-                .iter()
-                .filter(|l| l.group == Group::Arm(side))
-                .any(|a| trunk.clone().any(|t| closest_pair(a, t).2 < TOUCH * s));
+                    .iter()
+                    .filter(|l| l.group == Group::Arm(side))
+                    .any(|a| trunk.clone().any(|t| closest_pair(a, t).2 < TOUCH * s));
             let touching = merged || close;
             if touching {
                 return Err(refuse(format!(

@@ -106,6 +106,7 @@ pub struct Scan {
 
 /// A training body: its mesh, segmentation and true landmark positions.
 struct TrainBody {
+    subject: String,
     mesh: Mesh,
     seg: bodymark_segment::Segmentation,
     truth: Vec<(String, DVec3)>,
@@ -161,7 +162,12 @@ impl Scan {
                     .iter()
                     .map(|r| (r.name.clone(), DVec3::from_array(r.position)))
                     .collect();
-                Some(TrainBody { mesh, seg, truth })
+                Some(TrainBody {
+                    subject: s.subject.clone(),
+                    mesh,
+                    seg,
+                    truth,
+                })
             })
             .collect();
         let loaded: Vec<TrainBody> = loaded.into_iter().flatten().collect();
@@ -213,10 +219,10 @@ impl Scan {
         };
         let mut params = ScanParams::default();
         for _ in 0..passes {
-            params = params::coordinate_search(&params, grid, rounds, &error);
+            params = params::coordinate_search(&params, grid, rounds, error);
         }
         let subjects = {
-            let mut s: Vec<&str> = ds.samples.iter().map(|x| x.subject.as_str()).collect();
+            let mut s: Vec<&str> = prepared.iter().map(|x| x.2.subject.as_str()).collect();
             s.sort_unstable();
             s.dedup();
             s.len()
