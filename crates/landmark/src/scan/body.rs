@@ -238,7 +238,8 @@ impl<'a> Body<'a> {
     }
 }
 
-/// The closest pair of points between two loops, as indices `(i in a, j in b)` and distance.
+/// The closest pair of points between two loops, as indices `(i in a, j in b)` and distance
+/// (§4.2: the cusp between two branches, bisected where they meet).
 pub fn closest_pair(a: &Loop, b: &Loop) -> (usize, usize, f64) {
     let mut best = (0, 0, f64::INFINITY);
     for (i, p) in a.points.iter().enumerate() {

@@ -49,7 +49,7 @@ fn refuse(why: impl Into<String>) -> Error {
     ))
 }
 
-/// The largest closed loop of a group in a slice.
+/// The largest closed loop of a group in a slice (§4.2: data partitioned by body segment).
 fn largest(loops: &[Loop], g: Group) -> Option<&Loop> {
     loops.iter().find(|l| l.closed && l.group == g)
 }
@@ -63,7 +63,7 @@ fn central(loops: &[Loop]) -> Option<&Loop> {
 
 /// Scan levels from `from` down to `to` (`from > to`) for the first where `apart` holds, then
 /// bisect to the branching level. Returns the level just below the branch (where `apart`
-/// still holds).
+/// still holds). §4.2: branching points (armpits, crotch) where one loop becomes two.
 fn branch_level(body: &Body, from: f64, to: f64, apart: impl Fn(&[Loop]) -> bool) -> Option<f64> {
     let s = body.stature;
     let step = STEP * s;
@@ -97,7 +97,8 @@ fn branch_level(body: &Body, from: f64, to: f64, apart: impl Fn(&[Loop]) -> bool
     None
 }
 
-/// The level in `[lo, hi]` (coarse steps of `step` S) where `value` is smallest.
+/// The level in `[lo, hi]` (coarse steps of `step` S) where `value` is smallest (§4.2: minimum
+/// and maximum convex hulls).
 fn argmin_level(
     body: &Body,
     lo: f64,
