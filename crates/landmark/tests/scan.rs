@@ -121,7 +121,7 @@ fn sitting_and_squatting_bodies_are_refused() {
 fn a_sphere_is_refused() {
     let scan = bodymark_landmark::scan::builtin().unwrap();
     let m = refusal(scan.as_ref(), &shapes::icosphere(0.9, 4));
-    assert!(!m.is_empty());
+    assert!(m.starts_with("scan: ") && m.contains("human body"), "{m}");
 }
 
 #[test]
