@@ -74,9 +74,10 @@ fn synth_writes_a_reproducible_dataset() {
         "1",
     ]);
     let fa = files(&a);
+    // per sample: mesh, landmarks, parts14, parts17, true measurements; plus dataset.json
     assert_eq!(
         fa.len(),
-        3 * 4 + 1,
+        3 * 5 + 1,
         "{:?}",
         fa.iter().map(|f| &f.0).collect::<Vec<_>>()
     );
@@ -88,6 +89,14 @@ fn synth_writes_a_reproducible_dataset() {
         serde_json::from_slice(&std::fs::read(a.join("000002.landmarks.json")).unwrap()).unwrap();
     assert_eq!(lm["landmarks"].as_array().unwrap().len(), 44);
     assert_eq!(lm["mesh"], "000002.ply");
+    let ms =
+        bodymark_data::format::MeasurementFile::read(&a.join("000002.measurements.json")).unwrap();
+    assert!(
+        ms.measurements.len() >= 60,
+        "{} true measurements",
+        ms.measurements.len()
+    );
+    assert_eq!(ms.get("stature").unwrap().unit, "mm");
     let ds: serde_json::Value =
         serde_json::from_slice(&std::fs::read(a.join("dataset.json")).unwrap()).unwrap();
     let s0 = &ds["samples"][0];
