@@ -544,6 +544,31 @@ impl<'a> Body<'a> {
         (count >= 3).then(|| sum / count as f64)
     }
 
+    /// A warning when the body is far from the standing scanning posture of ISO 20685 (a
+    /// thigh or shank more than 25° from the up axis: sitting, kneeling, squatting, a raised
+    /// leg), for which heights and horizontal girths are not defined; `None` when upright.
+    fn posture(&self) -> Option<String> {
+        let mut worst: Option<(f64, &str)> = None;
+        for (part, name) in [
+            (THIGH[0], "left thigh"),
+            (THIGH[1], "right thigh"),
+            (SHANK[0], "left shank"),
+            (SHANK[1], "right shank"),
+        ] {
+            if let Some((_, a)) = self.part_axis[part as usize] {
+                let deg = a.z.abs().clamp(0.0, 1.0).acos().to_degrees();
+                if deg > 25.0 && worst.is_none_or(|w| deg > w.0) {
+                    worst = Some((deg, name));
+                }
+            }
+        }
+        worst.map(|(deg, name)| {
+            format!(
+                "the body is not standing upright (the {name} is {deg:.0}° from vertical): heights and horizontal girths assume the standing scanning posture (ISO 20685-1) and are doubtful"
+            )
+        })
+    }
+
     /// The principal axis of a limb segment, oriented from `from` towards `to`.
     fn limb_axis(&self, part: i32, from: DVec3, to: DVec3) -> Option<(DVec3, DVec3)> {
         let (c, a) = self.part_axis[part as usize]?;
@@ -670,6 +695,10 @@ type Taken = std::result::Result<(f64, f64, Vec<DVec3>, bool, Vec<String>), Stri
 pub fn measure(input: &BodyInput, opts: &MeasureOptions) -> Result<Sheet> {
     let body = Body::new(input, opts)?;
     let mut sheet = Sheet::default();
+    let posture = body.posture();
+    if let Some(p) = &posture {
+        sheet.warnings.push(p.clone());
+    }
     let wanted = |name: &str| {
         opts.only
             .as_ref()
@@ -698,6 +727,21 @@ pub fn measure(input: &BodyInput, opts: &MeasureOptions) -> Result<Sheet> {
             Err(why) => sheet
                 .warnings
                 .push(format!("{} not measured: {why}", def.name)),
+        }
+    }
+    if posture.is_some() {
+        use bodymark_data::measurements::MeasurementKind as K;
+        for m in &mut sheet.measurements {
+            if matches!(m.def.kind, K::Height | K::Depth)
+                || m.def.method.starts_with("horizontal")
+                || m.def.method.contains(" horizontal ")
+            {
+                m.warnings.push(
+                    "taken on a body that is not standing upright (see the sheet's warnings)"
+                        .into(),
+                );
+                m.confidence *= 0.5;
+            }
         }
     }
     volumes(&body, &mut sheet, &wanted);

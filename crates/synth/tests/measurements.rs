@@ -118,3 +118,56 @@ fn true_measurements_ignore_augmentation_and_match_a_rotated_millimetre_mesh() {
         }
     }
 }
+
+#[test]
+fn a_sitting_body_is_measured_with_a_posture_warning_and_a_standing_one_without() {
+    let Some(m) = common::model() else {
+        eprintln!("skipped: no body assets");
+        return;
+    };
+    for (family, sits) in [
+        (bodymark_synth::PoseFamily::Sitting, true),
+        (bodymark_synth::PoseFamily::APose, false),
+    ] {
+        let g = Generator::new(
+            m,
+            SynthOptions {
+                poses: vec![family],
+                ..Default::default()
+            },
+        );
+        let b = g.sample(8, 1).unwrap();
+        let (up, front) = b.torso_frame().unwrap();
+        let lms: Vec<InputLandmark> = b
+            .landmarks
+            .iter()
+            .map(|(n, _, x)| InputLandmark {
+                name: n.to_string(),
+                position: *x,
+                confidence: 1.0,
+            })
+            .collect();
+        let sheet = measure(
+            &BodyInput {
+                mesh: &b.mesh,
+                mm_per_unit: 1000.0,
+                up,
+                front,
+                parts14: &b.parts14,
+                landmarks: &lms,
+            },
+            &MeasureOptions::default(),
+        )
+        .unwrap();
+        let warned = sheet
+            .warnings
+            .iter()
+            .any(|w| w.contains("not standing upright"));
+        assert_eq!(warned, sits, "{family:?}: {:?}", sheet.warnings);
+        let stature = sheet.get("stature").unwrap();
+        assert_eq!(
+            stature.warnings.iter().any(|w| w.contains("standing")),
+            sits
+        );
+    }
+}
