@@ -5,7 +5,33 @@
 mod common;
 
 use bodymark_measure::{measure, BodyInput, InputLandmark, MeasureOptions};
-use bodymark_synth::{Augment, Generator, SynthOptions};
+use bodymark_synth::{Augment, Generator, SynthOptions, SynthSample};
+
+/// A sample measured on its own (augmented) mesh with its true landmarks, parts and frame.
+fn measure_truly(b: &SynthSample) -> bodymark_measure::Sheet {
+    let (up, front) = b.torso_frame().unwrap();
+    let lms: Vec<InputLandmark> = b
+        .landmarks
+        .iter()
+        .map(|(n, _, x)| InputLandmark {
+            name: n.to_string(),
+            position: *x,
+            confidence: 1.0,
+        })
+        .collect();
+    measure(
+        &BodyInput {
+            mesh: &b.mesh,
+            mm_per_unit: 1000.0 * b.units.to_metres().unwrap(),
+            up,
+            front,
+            parts14: &b.parts14,
+            landmarks: &lms,
+        },
+        &MeasureOptions::default(),
+    )
+    .unwrap()
+}
 
 #[test]
 fn true_measurements_ignore_augmentation_and_match_a_rotated_millimetre_mesh() {
@@ -76,29 +102,7 @@ fn true_measurements_ignore_augmentation_and_match_a_rotated_millimetre_mesh() {
         );
         // the rotated, rescaled mesh measured with its true landmarks, parts and frame gives
         // the same numbers: the frame and units are handled, not assumed
-        let scale = 1000.0 * b.units.to_metres().unwrap();
-        let (up, front) = b.torso_frame().unwrap();
-        let lms: Vec<InputLandmark> = b
-            .landmarks
-            .iter()
-            .map(|(n, _, x)| InputLandmark {
-                name: n.to_string(),
-                position: *x,
-                confidence: 1.0,
-            })
-            .collect();
-        let sheet = measure(
-            &BodyInput {
-                mesh: &b.mesh,
-                mm_per_unit: scale,
-                up,
-                front,
-                parts14: &b.parts14,
-                landmarks: &lms,
-            },
-            &MeasureOptions::default(),
-        )
-        .unwrap();
+        let sheet = measure_truly(&b);
         for t in &a.measurements {
             let x = sheet
                 .get(&t.name)
@@ -137,28 +141,7 @@ fn a_sitting_body_is_measured_with_a_posture_warning_and_a_standing_one_without(
             },
         );
         let b = g.sample(8, 1).unwrap();
-        let (up, front) = b.torso_frame().unwrap();
-        let lms: Vec<InputLandmark> = b
-            .landmarks
-            .iter()
-            .map(|(n, _, x)| InputLandmark {
-                name: n.to_string(),
-                position: *x,
-                confidence: 1.0,
-            })
-            .collect();
-        let sheet = measure(
-            &BodyInput {
-                mesh: &b.mesh,
-                mm_per_unit: 1000.0,
-                up,
-                front,
-                parts14: &b.parts14,
-                landmarks: &lms,
-            },
-            &MeasureOptions::default(),
-        )
-        .unwrap();
+        let sheet = measure_truly(&b);
         let warned = sheet
             .warnings
             .iter()
