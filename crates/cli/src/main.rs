@@ -34,6 +34,8 @@ enum Command {
     Detect(commands::detect::Args),
     /// Anthropometric measurements (ISO 8559-1 / ISO 7250-1) of a body scan, or of every mesh of a directory.
     Measure(commands::measure::Args),
+    /// Fit the body model to a scan: a watertight fitted body, its parameters, landmarks and dense correspondence.
+    Fit(commands::fit::Args),
     /// Train a landmarker or the segmentation model on a dataset directory.
     Train(commands::train::Args),
     /// Score predicted landmarks against ground truth and write a report.
@@ -73,6 +75,7 @@ fn main() {
         Command::Convert(a) => commands::convert::run(a, g),
         Command::Detect(a) => commands::detect::run(a, g),
         Command::Measure(a) => commands::measure::run(a, g),
+        Command::Fit(a) => commands::fit::run(a, g),
         Command::Train(a) => commands::train::run(a, g),
         Command::Eval(a) => commands::eval::run(a, g),
         Command::Cv(a) => commands::cv::run(a, g),

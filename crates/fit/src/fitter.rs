@@ -140,8 +140,10 @@ const POINT_TO_POINT: f64 = 0.1;
 const POSE_PRIOR: f64 = 1.0;
 /// Shape prior, mm-equivalent per standard deviation.
 const SHAPE_PRIOR: f64 = 0.3;
-/// Scale prior: mm-equivalent per 5% of scale.
+/// Scale prior: mm-equivalent per 15% of scale (units may be guessed).
 const SCALE_PRIOR: f64 = 1.0;
+/// Standard deviation of the scale prior.
+const SCALE_SD: f64 = 0.15;
 
 /// Geman–McClure IRLS weight for a residual `r` with scale `c`.
 fn gm(r: f64, c: f64) -> f64 {
@@ -332,10 +334,20 @@ impl<'m> Fitter<'m> {
         // Stage 1: landmarks only.
         let t = Instant::now();
         if lms.len() >= 6 {
-            let c = self.lm(&lin, &mut st, opts.landmark_iterations, |_, posed| {
-                self.landmark_terms(posed, &lms, 1.0, 40.0)
-            });
-            costs.push(("landmarks".to_string(), c));
+            // first with a wide kernel (a limb far from the A pose is not an outlier), then
+            // a tight one (a detector's outlier is)
+            for (name, c_mm) in [
+                ("landmarks (wide)", 400.0),
+                ("landmarks (wide)", 400.0),
+                ("landmarks", 40.0),
+            ] {
+                lin = fm.linearize(&st.shape)?;
+                let c = self.lm(&lin, &mut st, opts.landmark_iterations, |_, posed| {
+                    self.landmark_terms(posed, &lms, 1.0, c_mm)
+                });
+                log::info!("fit: {name}: cost {c:.2}, scale {:.3}", st.scale);
+                costs.push((name.to_string(), c));
+            }
         }
         timings.push(("landmarks".to_string(), t.elapsed().as_secs_f64()));
 
@@ -343,6 +355,7 @@ impl<'m> Fitter<'m> {
         let t = Instant::now();
         for (round, &(dmax, c, alm, cos)) in [
             (0.10, 25.0, 0.5, 0.0),
+            (0.07, 18.0, 0.3, 0.2),
             (0.05, 12.0, 0.2, 0.3),
             (0.03, 6.0, 0.05, 0.5),
             (0.02, 3.0, 0.02, 0.5),
@@ -356,6 +369,11 @@ impl<'m> Fitter<'m> {
                 terms.extend(self.surface_terms(&scan, posed, dmax, c, cos));
                 terms
             });
+            log::info!(
+                "fit: surface round {}: cost {cst:.2}, scale {:.3}",
+                round + 1,
+                st.scale
+            );
             costs.push((format!("surface round {}", round + 1), cst));
         }
         lin = fm.linearize(&st.shape)?;
@@ -602,8 +620,8 @@ impl<'m> Fitter<'m> {
             normal.add(&[(c0 + k, s)], (st.shape[k] - fm.shape_mean[k]) * s, 1.0);
         }
         normal.add(
-            &[(COL_SCALE, SCALE_PRIOR / 0.05)],
-            (st.scale - 1.0) * SCALE_PRIOR / 0.05,
+            &[(COL_SCALE, SCALE_PRIOR / SCALE_SD)],
+            (st.scale - 1.0) * SCALE_PRIOR / SCALE_SD,
             1.0,
         );
         for (k, &j) in fm.fit_bones.iter().enumerate().skip(1) {
@@ -708,15 +726,15 @@ impl<'m> Fitter<'m> {
     }
 
     /// Per-vertex offsets: minimise `Σ W_i |p_i + d_i − t_i|² + λ Σ_edges |d_i − d_j|²` with
-    /// `t_i` the projections onto the scan's tangent planes (both directions), two rounds
+    /// `t_i` the projections onto the scan's tangent planes (both directions), three rounds
+    /// of shrinking reach (60, 30, 15 mm)
     /// (non-rigid ICP with a membrane term, Amberg et al. 2007 in its simplest form).
     fn offsets(&self, scan: &Scan, p0: &[DVec3], lambda: f64) -> Result<Vec<DVec3>> {
         let tris = &self.fm.model.skin.triangles;
         let n = p0.len();
         let (col_ptr, row_idx, deg) = adjacency(n, tris);
         let mut p = p0.to_vec();
-        let dmax = 0.02;
-        for _ in 0..2 {
+        for dmax in [0.06, 0.03, 0.015] {
             let body = Mesh {
                 positions: p.clone(),
                 faces: tris.clone(),
@@ -840,6 +858,8 @@ pub struct ProjectedLandmark {
     pub point: SurfacePoint,
     /// Its position (mesh units).
     pub position: DVec3,
+    /// The landmark on the fitted body (mesh units).
+    pub fitted: DVec3,
     /// Distance from the fitted body's landmark to the scan (mesh units).
     pub distance: f64,
 }
@@ -855,6 +875,7 @@ pub fn project_landmarks(fm: &FitModel, fitted: &Fitted, scan: &Mesh) -> Vec<Pro
                 index: l,
                 point: h.point,
                 position: h.position,
+                fitted: x,
                 distance: h.distance,
             })
         })

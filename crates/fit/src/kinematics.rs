@@ -47,6 +47,10 @@ pub const MACRO: [&str; 6] = ["gender", "age", "muscle", "weight", "height", "pr
 /// Shape-vector step of the finite differences that linearise the blend shapes.
 const FD_STEP: f64 = 0.04;
 
+/// Largest change of a shape parameter away from the linearisation point before the blend
+/// shapes are linearised again.
+pub const TRUST: f64 = 0.15;
+
 /// Column of the global translation in the parameter vector.
 pub const COL_T: usize = 0;
 /// Column of the global scale.
@@ -417,7 +421,12 @@ impl<'m> FitModel<'m> {
     pub fn apply(&self, lin: &Linearization, st: &State, posed: &Posed, delta: &[f64]) -> State {
         let mut n = self.step(st, posed, delta);
         for k in 0..self.ns() {
-            n.shape[k] = n.shape[k].clamp(self.shape_lo[k], self.shape_hi[k]);
+            // the linearisation's trust region: blend-shape weights are piecewise linear, so
+            // a step far from `s0` leaves the region where the linear model holds
+            let (lo, hi) = (lin.s0[k] - TRUST, lin.s0[k] + TRUST);
+            n.shape[k] = n.shape[k]
+                .clamp(lo, hi)
+                .clamp(self.shape_lo[k], self.shape_hi[k]);
         }
         self.clamp_rom(lin, &mut n);
         n

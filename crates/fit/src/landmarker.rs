@@ -35,6 +35,8 @@ pub struct ScanFit {
     pub fitted: Fitted,
     /// The 44 landmarks of the fitted body on the scan.
     pub landmarks: Vec<Detection>,
+    /// Landmarks taken from the detector because the fitted body misses the scan there.
+    pub from_detector: Vec<&'static str>,
     /// The body frame the fit started from: `(up, front)`.
     pub frame: (DVec3, DVec3),
     /// Warnings of the detector and of the fit.
@@ -42,6 +44,30 @@ pub struct ScanFit {
     /// Seconds of the detector that started the fit.
     pub detector_seconds: f64,
 }
+
+/// Landmarks taken from the detector where the scan is complete: the extremities, which the
+/// detector finds as geodesic extremities more exactly than the fitted hands and feet (on
+/// SHREC'07, fingertips 0.013–0.021 vs 0.029–0.054 of the diameter, toes 0.007–0.008 vs
+/// 0.009–0.051; the same on the synthetic sets with all poses).
+pub const DETECTOR_LANDMARKS: [&str; 6] = [
+    "fingertip_l",
+    "fingertip_r",
+    "toe_l",
+    "toe_r",
+    "heel_l",
+    "heel_r",
+];
+
+/// An extremity from the detector and one from the fit further apart than this (mm) disagree.
+pub const AGREE_MM: f64 = 50.0;
+
+/// A detector landmark further than this from the fitted body (mm) lies on a part of the scan
+/// the fit missed (SHREC'07: 10, 15, 20 mm and never give 0.0205, 0.0207, 0.0207 and 0.0213
+/// of the diameter).
+pub const MISSED_MM: f64 = 10.0;
+
+/// A fitted landmark further than this from the scan (mm) is over a hole.
+pub const OFF_SCAN_MM: f64 = 20.0;
 
 /// Confidence of a fitted landmark from its distance to the scan (mm): 1 on the surface,
 /// 0.37 at 10 mm (over a hole the fitted body is a guess).
@@ -92,19 +118,86 @@ pub fn fit_scan(
         ));
     }
     let mm = metres_per_unit * 1000.0;
-    let landmarks = project_landmarks(&fitter.fm, &fitted, mesh)
+    // Where the detector's landmark lies on a part of the scan that the fitted body does not
+    // reach (a limb the fit missed), the detector's landmark is kept.
+    let body = fitter.fm.model.skin.mesh(fitted.vertices.clone());
+    let bvh = bodymark_mesh::bvh::Bvh::new(&body);
+    let centre = body.positions.iter().sum::<DVec3>() / body.positions.len().max(1) as f64;
+    let far: Vec<bool> = {
+        use rayon::prelude::*;
+        mesh.positions
+            .par_iter()
+            .map(|&x| bvh.closest_point(x).distance * mm > MISSED_MM)
+            .collect()
+    };
+    // the detector's landmark is on scan the body misses: at least 20 scan vertices within
+    // 30 mm of it, most of them more than MISSED_MM from the fitted body (a piece of debris
+    // is not enough)
+    let missed = |x: DVec3| {
+        let r = 0.03 / metres_per_unit;
+        let (mut n, mut f) = (0usize, 0usize);
+        for (p, &fa) in mesh.positions.iter().zip(&far) {
+            if p.distance_squared(x) <= r * r {
+                n += 1;
+                f += usize::from(fa);
+            }
+        }
+        f >= 20 && 2 * f >= n
+    };
+    let mut from_detector = Vec::new();
+    let mut over_holes = Vec::new();
+    let landmarks: Vec<Detection> = project_landmarks(&fitter.fm, &fitted, mesh)
         .into_iter()
-        .map(|p| Detection {
-            name: fitter.fm.landmarks[p.index].name,
-            point: p.point,
-            position: p.position,
-            vertex: mesh.nearest_corner(&p.point),
-            confidence: confidence(p.distance * mm),
+        .map(|p| {
+            let name = fitter.fm.landmarks[p.index].name;
+            if let Some(d) = pred.get(name) {
+                // an extremity from the detector where the two agree (the detector refines
+                // it); where they do not, the more distal of the two (an extremity is the
+                // point of the limb furthest from the body's centre)
+                if DETECTOR_LANDMARKS.contains(&name) && p.distance * mm <= MISSED_MM {
+                    let agree = d.position.distance(p.position) * mm <= AGREE_MM;
+                    if agree || d.position.distance(centre) > p.position.distance(centre) {
+                        return d.clone();
+                    }
+                }
+                if missed(d.position) {
+                    from_detector.push(name);
+                    return Detection {
+                        confidence: d.confidence * 0.8,
+                        ..d.clone()
+                    };
+                }
+            }
+            let off_scan = p.distance * mm > OFF_SCAN_MM;
+            if off_scan {
+                over_holes.push(name);
+            }
+            Detection {
+                name,
+                point: p.point,
+                // over a hole, the fitted body's own point (the scan has none there)
+                position: if off_scan { p.fitted } else { p.position },
+                vertex: mesh.nearest_corner(&p.point),
+                confidence: confidence(p.distance * mm),
+            }
         })
         .collect();
+    if !over_holes.is_empty() {
+        warnings.push(format!(
+            "{} over holes of the scan: their positions are the fitted body's, off the scan's surface, at low confidence",
+            over_holes.join(", ")
+        ));
+    }
+    if !from_detector.is_empty() {
+        warnings.push(format!(
+            "the fitted body misses the scan at {} (more than {MISSED_MM:.0} mm away): the detector's landmarks are kept there",
+            from_detector.join(", ")
+        ));
+    }
     Ok(ScanFit {
         fitted,
         landmarks,
+        from_detector,
         frame: (seg.frame.up, seg.frame.front),
         warnings,
         detector_seconds,

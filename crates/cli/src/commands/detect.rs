@@ -130,6 +130,13 @@ pub(crate) fn choose(
             model_file: path.canonicalize().ok(),
         });
     }
+    if method == Some("fit") {
+        return Ok(Chosen {
+            landmarker: Box::new(bodymark_fit::FitLandmarker::builtin()?),
+            source: "fit (the body model fitted to the scan)".to_string(),
+            model_file: None,
+        });
+    }
     if let Some(name) = method {
         let m = bodymark_landmark::method(name)?;
         let Some(builtin) = m.builtin else {

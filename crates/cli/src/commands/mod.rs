@@ -13,6 +13,7 @@ pub mod describe;
 pub mod detect;
 pub mod eigen;
 pub mod eval;
+pub mod fit;
 pub mod geodesic;
 pub mod info;
 pub mod measure;

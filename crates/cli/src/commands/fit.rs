@@ -1,0 +1,447 @@
+//! `bodymark fit`: the body model fitted to a scan (issue 16).
+
+use super::Global;
+use anyhow::{bail, Context};
+use bodymark_data::format::{self, LandmarkFile};
+use bodymark_fit::{FitModel, FitOptions, Fitter, GuideLandmark, ScanFit};
+use bodymark_mesh::{DVec3, Mesh, Units};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `bodymark fit`.
+///
+/// Fits the MakeHuman body model (the one `bodymark synth` uses) to MESH: shape (phenotype
+/// and 14 local proportions), pose (20 joint rotations inside their range of motion), global
+/// scale and translation, then per-vertex offsets for the detail the blend shapes miss. The
+/// fit starts from the default detector's landmarks and body frame (or from --landmarks),
+/// and matches the surface both ways with a robust kernel and trimming, so holes and debris
+/// do not pull it. Writes the fitted body in the model's 13,348-vertex skin topology — a
+/// closed person-specific body with the scan's units and placement — and, with --params,
+/// its parameters, residuals, the 44 landmarks read off the fitted body and the dense
+/// correspondence (the fitted-body vertex of every scan vertex). A mesh that is not a body
+/// is refused, not fitted.
+///
+/// Needs the CC0 body assets (scripts/fetch-assets.sh, or $BODYMARK_ASSETS).
+#[derive(clap::Args, Debug)]
+#[command(after_help = "Examples:\n  \
+    bodymark fit scan.ply -o scan.fitted.ply --params scan.fit.json --render scan-fit.png\n  \
+    bodymark fit scans/ --out fitted/\n  \
+    bodymark detect scan.ply --method fit   # the landmarks of the fitted body")]
+pub struct Args {
+    /// A mesh (.ply .obj .off .stl, optionally .gz), or a directory of meshes.
+    pub input: PathBuf,
+    /// The fitted body [default: MESH_STEM.fitted.ply beside the mesh].
+    #[arg(short, long, value_name = "FITTED.ply")]
+    pub output: Option<PathBuf>,
+    /// Output directory for a directory of meshes: STEM.fitted.ply and STEM.fit.json each.
+    #[arg(long = "out", value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Also write the parameters, residuals, landmarks and correspondence (JSON).
+    #[arg(long, value_name = "OUT.json")]
+    pub params: Option<PathBuf>,
+    /// Start from these landmarks (a .landmarks.json) instead of the default detector's.
+    #[arg(long, value_name = "L")]
+    pub landmarks: Option<PathBuf>,
+    /// Units of the mesh coordinates: m, cm, mm, in [default: guessed from the body's height].
+    #[arg(long, value_name = "U")]
+    pub units: Option<Units>,
+    /// Shape and pose only: no per-vertex offsets.
+    #[arg(long)]
+    pub no_offsets: bool,
+    /// Draw the scan and the fitted body coloured by its distance to the scan (front, side,
+    /// back) into this PNG (one mesh only).
+    #[arg(long, value_name = "OUT.png")]
+    pub render: Option<PathBuf>,
+    /// Height in pixels of each view of --render.
+    #[arg(long, value_name = "PX", default_value_t = 700, value_parser = clap::value_parser!(u32).range(200..=4000))]
+    pub size: u32,
+    /// Replace output files that exist.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// The units of a mesh: the user's, else a confident guess.
+pub(crate) fn units_for(
+    mesh: &Mesh,
+    path: &Path,
+    units: Option<Units>,
+) -> anyhow::Result<(Units, f64)> {
+    let u = match units {
+        Some(u) if u != Units::Unknown => u,
+        _ => {
+            let g = bodymark_mesh::orient::guess_frame(mesh).units;
+            if g.confidence >= 0.5 && g.units != Units::Unknown {
+                g.units
+            } else {
+                bail!(
+                    "{}: cannot tell the mesh's units from its size (best guess '{}', not confident); pass --units m|cm|mm|in",
+                    path.display(),
+                    g.units.as_str()
+                );
+            }
+        }
+    };
+    let m = u
+        .to_metres()
+        .with_context(|| format!("units '{}' have no scale", u.as_str()))?;
+    Ok((u, m))
+}
+
+/// Guide landmarks from a landmark file, checked against the mesh's units.
+pub(crate) fn guide_from(path: &Path, units: Units) -> anyhow::Result<Vec<GuideLandmark>> {
+    let lf = LandmarkFile::read(path)?;
+    if lf.units != Units::Unknown && lf.units != units {
+        bail!(
+            "{}: the landmarks are in '{}' but the mesh is in '{}'; pass --units {}",
+            path.display(),
+            lf.units.as_str(),
+            units.as_str(),
+            lf.units.as_str()
+        );
+    }
+    Ok(lf
+        .landmarks
+        .iter()
+        .map(|l| GuideLandmark {
+            name: l.name.clone(),
+            position: DVec3::from_array(l.position),
+            confidence: l.confidence.unwrap_or(1.0),
+        })
+        .collect())
+}
+
+/// The fitter on the built-in body model (loaded once per process).
+pub(crate) fn fitter(opts: &FitOptions) -> anyhow::Result<Fitter<'static>> {
+    let model = bodymark_fit::builtin_model()?;
+    Ok(Fitter::new(FitModel::new(model)?, opts))
+}
+
+/// One mesh fitted.
+pub(crate) struct FitOne {
+    pub mesh: Mesh,
+    pub units: Units,
+    pub fit: ScanFit,
+    pub seconds: f64,
+}
+
+pub(crate) fn fit_one(
+    fitter: &Fitter,
+    path: &Path,
+    landmarks: Option<&Path>,
+    units: Option<Units>,
+    opts: &FitOptions,
+) -> anyhow::Result<FitOne> {
+    let t = Instant::now();
+    let mesh = bodymark_mesh::io::read(path)?;
+    let (units, mpu) = units_for(&mesh, path, units)?;
+    let guide = landmarks.map(|l| guide_from(l, units)).transpose()?;
+    let fit = bodymark_fit::fit_scan(fitter, &mesh, mpu, guide.as_deref(), opts)
+        .with_context(|| format!("{}: cannot fit the body model", path.display()))?;
+    Ok(FitOne {
+        mesh,
+        units,
+        fit,
+        seconds: t.elapsed().as_secs_f64(),
+    })
+}
+
+/// The parameters file.
+fn params_json(fitter: &Fitter, path: &Path, f: &FitOne) -> serde_json::Value {
+    use serde_json::json;
+    let fm = &fitter.fm;
+    let st = &f.fit.fitted.state;
+    let local = fm.local_rotations(&f.fit.fitted.frames, st);
+    let mut pose = serde_json::Map::new();
+    for &j in &fm.fit_bones {
+        let e = bodymark_fit::kinematics::euler_from(local[j]);
+        pose.insert(
+            fm.model.rig.bones[j].name.clone(),
+            json!(e.map(|x| (x.to_degrees() * 1000.0).round() / 1000.0)),
+        );
+    }
+    let shape: serde_json::Map<String, serde_json::Value> = fm
+        .shape_names
+        .iter()
+        .zip(&st.shape)
+        .map(|(n, v)| (n.clone(), json!(v)))
+        .collect();
+    let mpu = f.units.to_metres().unwrap_or(1.0);
+    let fitted_mesh = &f.fit.fitted.mesh;
+    let lms: Vec<serde_json::Value> = fm
+        .landmarks
+        .iter()
+        .map(|l| {
+            let x = fitted_mesh.point_at(&l.point);
+            let on = f.fit.landmarks.iter().find(|d| d.name == l.name);
+            json!({
+                "name": l.name,
+                "fitted": x.to_array(),
+                "on_scan": on.map(|d| d.position.to_array()),
+                "distance_mm": on.map(|d| d.position.distance(x) * mpu * 1000.0),
+            })
+        })
+        .collect();
+    let bvh = bodymark_mesh::bvh::Bvh::new(fitted_mesh);
+    let corr: Vec<u32> = {
+        use rayon::prelude::*;
+        f.mesh
+            .positions
+            .par_iter()
+            .map(|&x| fitted_mesh.nearest_corner(&bvh.closest_point(x).point))
+            .collect()
+    };
+    json!({
+        "mesh": path.file_name().map(|n| n.to_string_lossy().into_owned()),
+        "units": f.units.as_str(),
+        "bodymark_version": env!("CARGO_PKG_VERSION"),
+        "model": "MakeHuman hm08 skin (13,348 vertices), anny 0.6.2 assets",
+        "phenotype": fm.phenotype(&st.shape),
+        "shape": shape,
+        "pose_degrees": pose,
+        "pose_convention": "per bone, Blender Euler XYZ in the bone's rest frame, relative to the A pose; the root's rotation is the global orientation",
+        "scale": st.scale,
+        "translation": (st.translation / mpu).to_array(),
+        "frame": {"up": f.fit.frame.0.to_array(), "front": f.fit.frame.1.to_array()},
+        "residuals": f.fit.fitted.residuals,
+        "residuals_shape_and_pose": f.fit.fitted.residuals_blend,
+        "costs": f.fit.fitted.costs,
+        "timings_s": {
+            "detector": f.fit.detector_seconds,
+            "stages": f.fit.fitted.timings,
+            "total": f.seconds,
+        },
+        "warnings": f.fit.warnings,
+        "landmarks": lms,
+        "correspondence": {
+            "what": "for every scan vertex, the nearest vertex of the fitted body (its index in the model's skin topology, the same for every fit)",
+            "scan_to_body": corr,
+        },
+    })
+}
+
+fn render(f: &FitOne, title: &str, out: &Path, size: u32, force: bool) -> anyhow::Result<()> {
+    use bodymark_render::{Coloring, Image, Marker, MarkerStyle, RenderOptions, Renderer, View};
+    let (up, front) = f.fit.frame;
+    let opts = |t: String| RenderOptions {
+        views: vec![View::Front, View::Left, View::Back],
+        width: (size * 4 / 5).max(80),
+        height: size,
+        up: Some(up),
+        front: Some(front),
+        title: Some(t),
+        marker_radius: Some(0.004),
+        ..Default::default()
+    };
+    let markers: Vec<Marker> = f
+        .fit
+        .landmarks
+        .iter()
+        .map(|d| Marker {
+            label: String::new(),
+            position: d.position,
+            color: [200, 40, 40],
+            style: MarkerStyle::Dot,
+        })
+        .collect();
+    let scan = Renderer::new(
+        &f.mesh,
+        &Coloring::default(),
+        &opts(format!("{title}: scan and fitted landmarks")),
+    )?
+    .render(&markers)?;
+    let bvh = bodymark_mesh::bvh::Bvh::new(&f.mesh);
+    let mm = f.units.to_metres().unwrap_or(1.0) * 1000.0;
+    let values: Vec<f64> = f
+        .fit
+        .fitted
+        .mesh
+        .positions
+        .iter()
+        .map(|&x| bvh.closest_point(x).distance * mm)
+        .collect();
+    let body = Renderer::new(
+        &f.fit.fitted.mesh,
+        &Coloring::Scalar {
+            values,
+            range: Some((0.0, 20.0)),
+            label: "distance to the scan (mm)".into(),
+        },
+        &opts(format!("{title}: fitted body")),
+    )?
+    .render(&[])?;
+    let image = Image::vstack(&[scan, body], [255, 255, 255]);
+    format::write_bytes(out, &image.to_png()?, force)?;
+    Ok(())
+}
+
+fn fitted_path(input: &Path) -> PathBuf {
+    let name = input
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let stem = bodymark_data::dataset::mesh_stem(&name)
+        .map(|s| s.0)
+        .unwrap_or(name);
+    input.with_file_name(format!("{stem}.fitted.ply"))
+}
+
+fn write_outputs(
+    fitter: &Fitter,
+    path: &Path,
+    f: &FitOne,
+    out: &Path,
+    params: Option<&Path>,
+    force: bool,
+) -> anyhow::Result<()> {
+    let fmt = bodymark_mesh::io::Format::from_path(out).with_context(|| {
+        format!(
+            "{}: cannot tell the mesh format from the extension; use .ply, .obj, .off or .stl",
+            out.display()
+        )
+    })?;
+    let bytes = bodymark_mesh::io::encode(&f.fit.fitted.mesh, fmt)?;
+    format::write_bytes(out, &bytes, force)?;
+    if let Some(p) = params {
+        let v = params_json(fitter, path, f);
+        format::write_bytes(p, serde_json::to_string(&v)?.as_bytes(), force)?;
+    }
+    Ok(())
+}
+
+/// Run `bodymark fit`.
+pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
+    let opts = FitOptions {
+        offsets: !args.no_offsets,
+        ..Default::default()
+    };
+    if args.input.is_dir() {
+        return run_directory(&args, &opts, g);
+    }
+    let out = args
+        .output
+        .clone()
+        .unwrap_or_else(|| fitted_path(&args.input));
+    for p in [Some(&out), args.params.as_ref(), args.render.as_ref()]
+        .into_iter()
+        .flatten()
+    {
+        if *p == args.input {
+            bail!("{}: the output would replace the mesh", p.display());
+        }
+        format::check_output(p, args.force)?;
+    }
+    let fitter = fitter(&opts)?;
+    let f = fit_one(
+        &fitter,
+        &args.input,
+        args.landmarks.as_deref(),
+        args.units,
+        &opts,
+    )?;
+    write_outputs(
+        &fitter,
+        &args.input,
+        &f,
+        &out,
+        args.params.as_deref(),
+        args.force,
+    )?;
+    if let Some(r) = &args.render {
+        let title = args
+            .input
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        render(&f, &title, r, args.size, args.force)?;
+    }
+    if !g.quiet {
+        for w in &f.fit.warnings {
+            eprintln!("warning: {w}");
+        }
+        let r = &f.fit.fitted.residuals;
+        eprintln!(
+            "{}: fitted in {:.1} s; scan to body {:.1} mm mean ({:.1} median, {:.1} p95), body to scan {:.1} mm, {:.0}% of the body over holes -> {}",
+            args.input.display(),
+            f.seconds,
+            r.scan_to_body_mean_mm,
+            r.scan_to_body_median_mm,
+            r.scan_to_body_p95_mm,
+            r.body_to_scan_mean_mm,
+            r.body_uncovered * 100.0,
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+fn run_directory(args: &Args, opts: &FitOptions, g: &Global) -> anyhow::Result<()> {
+    let Some(out_dir) = args.out_dir.clone().or_else(|| args.output.clone()) else {
+        bail!(
+            "{} is a directory: pass --out DIR for the fitted bodies",
+            args.input.display()
+        );
+    };
+    if args.render.is_some() || args.params.is_some() {
+        bail!("--render and --params take one mesh; a directory writes STEM.fit.json beside each fitted body");
+    }
+    if out_dir.canonicalize().ok() == args.input.canonicalize().ok() {
+        bail!(
+            "{}: choose an --out other than the input directory",
+            out_dir.display()
+        );
+    }
+    std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let listing = bodymark_data::dataset::list_meshes(&args.input)?;
+    let fitter = fitter(opts)?;
+    let mut failed: Vec<(PathBuf, String)> = Vec::new();
+    let mut done = 0usize;
+    let t = Instant::now();
+    for entry in &listing.meshes {
+        let path = &entry.path;
+        let stem = &entry.output_stem;
+        let out = out_dir.join(format!("{stem}.fitted.ply"));
+        let params = out_dir.join(format!("{stem}.fit.json"));
+        if (out.exists() || params.exists()) && !args.force {
+            failed.push((
+                path.clone(),
+                format!("{} exists (pass --force to replace it)", out.display()),
+            ));
+            continue;
+        }
+        let lm = args
+            .landmarks
+            .as_ref()
+            .map(|d| d.join(format!("{stem}.landmarks.json")));
+        let r = fit_one(&fitter, path, lm.as_deref(), args.units, opts)
+            .and_then(|f| write_outputs(&fitter, path, &f, &out, Some(&params), args.force));
+        match r {
+            Ok(()) => done += 1,
+            Err(e) => failed.push((path.clone(), format!("{e:#}"))),
+        }
+    }
+    if !g.quiet {
+        eprintln!(
+            "fitted {done} of {} meshes into {} in {:.1} s",
+            listing.meshes.len(),
+            out_dir.display(),
+            t.elapsed().as_secs_f64()
+        );
+    }
+    if !failed.is_empty() {
+        eprintln!(
+            "{} failed:",
+            super::output::plural(failed.len(), "mesh", "meshes")
+        );
+        for (p, e) in &failed {
+            let e = e.strip_prefix(&format!("{}: ", p.display())).unwrap_or(e);
+            eprintln!("  {}: {e}", p.display());
+        }
+        return Err(super::output::Failed(format!(
+            "{} of {} failed (listed above)",
+            failed.len(),
+            super::output::plural(listing.meshes.len(), "mesh", "meshes")
+        ))
+        .into());
+    }
+    Ok(())
+}
