@@ -202,6 +202,13 @@ impl<'m> FitModel<'m> {
         })
     }
 
+    /// The `parts14` label of every skin vertex (from the skinning weights, as
+    /// `bodymark synth` labels its bodies).
+    pub fn skin_parts14(&self) -> Vec<i32> {
+        let p17 = bodymark_synth::parts::parts17_labels(&self.model.rig, self.model.skin_weights());
+        bodymark_synth::parts::to_parts14(&p17)
+    }
+
     /// Number of shape parameters.
     pub fn ns(&self) -> usize {
         self.shape_names.len()

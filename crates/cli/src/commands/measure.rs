@@ -26,6 +26,17 @@ impl Format {
     }
 }
 
+/// What the tapes go around.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum On {
+    /// The scan itself (holes are bridged by the tape, or closed for volumes).
+    #[default]
+    Scan,
+    /// The body model fitted to the scan (`bodymark fit`): closed and complete, for scans with
+    /// holes or missing parts; landmarks and parts are the fitted body's.
+    Fitted,
+}
+
 /// Arguments of `bodymark measure`.
 ///
 /// Takes the anthropometric measurements of ISO 8559-1 / ISO 7250-1 on MESH (any units,
@@ -75,6 +86,9 @@ pub struct Args {
     /// Height in pixels of each view of --render.
     #[arg(long, value_name = "PX", default_value_t = 900, value_parser = clap::value_parser!(u32).range(200..=4000))]
     pub size: u32,
+    /// Measure the scan itself, or the body model fitted to it (needs the body assets).
+    #[arg(long, value_enum, default_value_t = On::Scan)]
+    pub on: On,
     /// Replace output files that exist.
     #[arg(long)]
     pub force: bool,
@@ -114,6 +128,7 @@ pub(crate) fn measure_one(
     landmarks: Option<&Path>,
     units: Option<Units>,
     only: Option<&[String]>,
+    on: On,
 ) -> anyhow::Result<Measured> {
     let t0 = Instant::now();
     let mesh = bodymark_mesh::io::read(mesh_path)?;
@@ -139,6 +154,11 @@ pub(crate) fn measure_one(
     let scale =
         mm_per_unit(units).with_context(|| format!("units '{}' have no scale", units.as_str()))?;
     let mut warnings: Vec<String> = Vec::new();
+    if on == On::Fitted {
+        return measure_fitted(
+            mesh, mesh_path, name, landmarks, units, guessed, scale, only, t0,
+        );
+    }
     let (lms, parts, up, front, source) = if let Some(lp) = landmarks {
         let lf = LandmarkFile::read(lp)?;
         if lf.units != Units::Unknown && lf.units != units {
@@ -238,6 +258,98 @@ pub(crate) fn measure_one(
     };
     Ok(Measured {
         mesh,
+        file,
+        sheet,
+        up,
+        front,
+    })
+}
+
+/// Measure the body model fitted to the scan.
+#[allow(clippy::too_many_arguments)]
+fn measure_fitted(
+    mesh: Mesh,
+    mesh_path: &Path,
+    name: String,
+    landmarks: Option<&Path>,
+    units: Units,
+    guessed: bool,
+    mm_per_unit: f64,
+    only: Option<&[String]>,
+    t0: Instant,
+) -> anyhow::Result<Measured> {
+    let opts = bodymark_fit::FitOptions::default();
+    let fitter = super::fit::fitter(&opts)?;
+    let guide = landmarks
+        .map(|l| super::fit::guide_from(l, units))
+        .transpose()?;
+    let f = bodymark_fit::fit_scan(
+        &fitter,
+        &mesh,
+        mm_per_unit / 1000.0,
+        guide.as_deref(),
+        &opts,
+    )
+    .with_context(|| format!("{}: cannot fit the body model", mesh_path.display()))?;
+    let body = f.fitted.mesh.clone();
+    let parts = fitter.fm.skin_parts14();
+    let lms: Vec<InputLandmark> = fitter
+        .fm
+        .landmarks
+        .iter()
+        .map(|l| InputLandmark {
+            name: l.name.to_string(),
+            position: body.point_at(&l.point),
+            confidence: 1.0,
+        })
+        .collect();
+    let t_prep = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let (up, front) = f.frame;
+    let input = BodyInput {
+        mesh: &body,
+        mm_per_unit,
+        up,
+        front,
+        parts14: &parts,
+        landmarks: &lms,
+    };
+    let mopts = MeasureOptions {
+        only: only.map(|o| o.to_vec()),
+        ..Default::default()
+    };
+    let sheet = bodymark_measure::measure(&input, &mopts)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", mesh_path.display()))?;
+    let t_measure = t1.elapsed().as_secs_f64();
+    let mut warnings = f.warnings.clone();
+    warnings.extend(sheet.warnings.iter().cloned());
+    let r = &f.fitted.residuals;
+    let mut extra = std::collections::BTreeMap::new();
+    extra.insert("measured_on".into(), serde_json::json!("fitted body"));
+    extra.insert(
+        "landmarks_from".into(),
+        serde_json::json!("the fitted body (bodymark fit)"),
+    );
+    extra.insert("fit_residuals".into(), serde_json::json!(r));
+    if guessed {
+        extra.insert("units_guessed".into(), serde_json::json!(true));
+    }
+    if !warnings.is_empty() {
+        extra.insert("warnings".into(), serde_json::json!(warnings));
+    }
+    extra.insert(
+        "timings_s".into(),
+        serde_json::json!({"fit": t_prep, "measure": t_measure}),
+    );
+    let file = MeasurementFile {
+        mesh: name,
+        units,
+        bodymark_version: env!("CARGO_PKG_VERSION").to_string(),
+        measurements: sheet.measurements.iter().map(record).collect(),
+        extra,
+    };
+    Ok(Measured {
+        mesh: body,
         file,
         sheet,
         up,
@@ -383,6 +495,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         args.landmarks.as_deref(),
         args.units,
         only.as_deref(),
+        args.on,
     )?;
     write_output(&m.file, &out, fmt, args.force)?;
     if let Some(r) = &args.render {
@@ -458,7 +571,7 @@ fn run_directory(args: &Args, only: Option<&[String]>, g: &Global) -> anyhow::Re
                 continue;
             }
         }
-        match measure_one(path, lm.as_deref(), args.units, only)
+        match measure_one(path, lm.as_deref(), args.units, only, args.on)
             .and_then(|m| write_output(&m.file, &out, fmt, args.force))
         {
             Ok(()) => done += 1,

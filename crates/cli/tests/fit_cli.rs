@@ -1,0 +1,135 @@
+//! `bodymark fit`, `detect --method fit` and `measure --on fitted` end to end against the
+//! built binary on the example body: a closed fitted body in the model's topology close to the
+//! scan, parameters with the landmarks and the dense correspondence, no overwriting without
+//! `--force`, the fitted body's sheet agreeing with the scan's, and a sphere refused.
+
+mod common;
+use bodymark_data::format::{LandmarkFile, MeasurementFile};
+use bodymark_mesh::{io, shapes};
+use common::{have_assets, stderr};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Run the binary in `dir` with the body assets found from anywhere.
+fn run(args: &[&str], dir: &Path) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_bodymark"));
+    c.args(args).current_dir(dir);
+    if std::env::var_os("BODYMARK_ASSETS").is_none() {
+        c.env("BODYMARK_ASSETS", repo().join("assets/anny"));
+    }
+    c.output().expect("run bodymark")
+}
+
+#[test]
+fn the_example_body_is_fitted_measured_and_landmarked() {
+    if !have_assets() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(repo().join("examples/body.ply"), d.join("body.ply")).unwrap();
+    let o = run(
+        &[
+            "fit",
+            "body.ply",
+            "--params",
+            "body.fit.json",
+            "--render",
+            "fit.png",
+        ],
+        d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("fitted in"), "{}", stderr(&o));
+    let scan = io::read(&d.join("body.ply")).unwrap();
+    let fitted = io::read(&d.join("body.fitted.ply")).unwrap();
+    assert_eq!(fitted.vertex_count(), 13_348);
+    // closed: every edge shared by two triangles
+    let loops = bodymark_mesh::holes::boundary_loops(&fitted);
+    assert!(loops.is_empty(), "{} boundary loops", loops.len());
+    assert!(d.join("fit.png").metadata().unwrap().len() > 10_000);
+    let p: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("body.fit.json")).unwrap()).unwrap();
+    let r = &p["residuals"];
+    let s2b = r["scan_to_body_mean_mm"].as_f64().unwrap();
+    let b2s = r["body_to_scan_mean_mm"].as_f64().unwrap();
+    assert!(s2b < 5.0 && b2s < 5.0, "residuals {r}");
+    assert_eq!(p["landmarks"].as_array().unwrap().len(), 44);
+    let corr = p["correspondence"]["scan_to_body"].as_array().unwrap();
+    assert_eq!(corr.len(), scan.vertex_count());
+    assert!(corr.iter().all(|c| c.as_u64().unwrap() < 13_348));
+    assert!(p["pose_degrees"]["upperleg01.L"].as_array().is_some());
+    let before = std::fs::read(d.join("body.fitted.ply")).unwrap();
+    // no overwriting without --force
+    let o = run(&["fit", "body.ply", "-q"], d);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("exists"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(d.join("body.fitted.ply")).unwrap(), before);
+
+    // the fitted body's sheet against the scan's
+    let o = run(
+        &["measure", "body.ply", "-o", "scan.measurements.json", "-q"],
+        d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(
+        &[
+            "measure",
+            "body.ply",
+            "--on",
+            "fitted",
+            "-o",
+            "fit.measurements.json",
+            "-q",
+        ],
+        d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = MeasurementFile::read(&d.join("scan.measurements.json")).unwrap();
+    let b = MeasurementFile::read(&d.join("fit.measurements.json")).unwrap();
+    for (n, tol) in [
+        ("stature", 0.01),
+        ("hip_girth", 0.03),
+        ("body_volume", 0.03),
+    ] {
+        let (x, y) = (a.get(n).unwrap().value, b.get(n).unwrap().value);
+        assert!((x - y).abs() <= tol * x, "{n}: scan {x}, fitted {y}");
+    }
+
+    // the fit landmarker
+    let o = run(
+        &[
+            "detect",
+            "body.ply",
+            "--method",
+            "fit",
+            "-o",
+            "fit.landmarks.json",
+            "-q",
+        ],
+        d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lf = LandmarkFile::read(&d.join("fit.landmarks.json")).unwrap();
+    assert_eq!(lf.landmarks.len(), 44);
+    assert_eq!(lf.extra["method"], "fit");
+}
+
+#[test]
+fn a_sphere_is_refused_not_fitted() {
+    if !have_assets() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    io::write(&d.join("ball.ply"), &shapes::icosphere(0.8, 4)).unwrap();
+    let o = run(&["fit", "ball.ply", "--units", "m"], d);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("ball.ply"), "{e}");
+    assert!(!d.join("ball.fitted.ply").exists());
+}
