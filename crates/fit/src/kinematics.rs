@@ -42,7 +42,16 @@ pub const FIT_BONES: [&str; 20] = [
 ];
 
 /// The macro phenotype parameters that are fitted, in the order of the shape vector.
-pub const MACRO: [&str; 6] = ["gender", "age", "muscle", "weight", "height", "proportions"];
+pub const MACRO: [&str; 8] = [
+    "gender",
+    "age",
+    "muscle",
+    "weight",
+    "height",
+    "proportions",
+    "cupsize",
+    "firmness",
+];
 
 /// Shape-vector step of the finite differences that linearise the blend shapes.
 const FD_STEP: f64 = 0.04;
@@ -175,10 +184,10 @@ impl<'m> FitModel<'m> {
             .map(|&v| model.cavity[v as usize])
             .collect();
         let mut shape_names: Vec<String> = MACRO.iter().map(|s| s.to_string()).collect();
-        let mut shape_lo = vec![0.0, 0.05, 0.0, 0.0, 0.0, 0.0];
-        let mut shape_hi = vec![1.0; 6];
-        let mut shape_mean = vec![0.5, 0.6, 0.5, 0.5, 0.5, 0.5];
-        let mut shape_sd = vec![1.0, 0.5, 0.5, 0.5, 0.5, 0.5];
+        let mut shape_lo = vec![0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let mut shape_hi = vec![1.0; 8];
+        let mut shape_mean = vec![0.5, 0.6, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5];
+        let mut shape_sd = vec![1.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5];
         for n in model.local_change_names() {
             shape_names.push(n.to_string());
             shape_lo.push(-1.0);
@@ -234,7 +243,7 @@ impl<'m> FitModel<'m> {
         }
     }
 
-    /// The phenotype of a shape vector (race one third each, cup size and firmness 0.5).
+    /// The phenotype of a shape vector (race one third each).
     pub fn phenotype(&self, s: &[f64]) -> Phenotype {
         let mut p = Phenotype::default();
         for (k, name) in self.shape_names.iter().enumerate() {
@@ -246,6 +255,8 @@ impl<'m> FitModel<'m> {
                 "weight" => p.weight = v,
                 "height" => p.height = v,
                 "proportions" => p.proportions = v,
+                "cupsize" => p.cupsize = v,
+                "firmness" => p.firmness = v,
                 _ => {
                     p.local.insert(name.clone(), v);
                 }
