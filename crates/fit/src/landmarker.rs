@@ -122,6 +122,12 @@ pub fn fit_scan(
     // reach (a limb the fit missed), the detector's landmark is kept.
     let body = fitter.fm.model.skin.mesh(fitted.vertices.clone());
     let bvh = bodymark_mesh::bvh::Bvh::new(&body);
+    let mut rim = vec![false; mesh.vertex_count()];
+    for l in bodymark_mesh::holes::boundary_loops(mesh) {
+        for v in l {
+            rim[v as usize] = true;
+        }
+    }
     let centre = body.positions.iter().sum::<DVec3>() / body.positions.len().max(1) as f64;
     let far: Vec<bool> = {
         use rayon::prelude::*;
@@ -170,6 +176,18 @@ pub fn fit_scan(
             }
             let off_scan = p.distance * mm > OFF_SCAN_MM;
             if off_scan {
+                // off the scan: over a hole when the closest scan point is on a hole's rim,
+                // else the fitted body is wrong there and the detector's landmark is kept
+                let tri = mesh.faces[p.point.face as usize];
+                if !tri.iter().any(|&v| rim[v as usize]) {
+                    if let Some(d) = pred.get(name) {
+                        from_detector.push(name);
+                        return Detection {
+                            confidence: d.confidence * 0.8,
+                            ..d.clone()
+                        };
+                    }
+                }
                 over_holes.push(name);
             }
             Detection {

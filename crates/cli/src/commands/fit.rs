@@ -229,7 +229,6 @@ fn render(f: &FitOne, title: &str, out: &Path, size: u32, force: bool) -> anyhow
         up: Some(up),
         front: Some(front),
         title: Some(t),
-        marker_radius: Some(0.004),
         ..Default::default()
     };
     let markers: Vec<Marker> = f
@@ -237,7 +236,7 @@ fn render(f: &FitOne, title: &str, out: &Path, size: u32, force: bool) -> anyhow
         .landmarks
         .iter()
         .map(|d| Marker {
-            label: String::new(),
+            label: d.name.to_string(),
             position: d.position,
             color: [200, 40, 40],
             style: MarkerStyle::Dot,

@@ -447,7 +447,6 @@ fn render(m: &Measured, title: &str, out: &Path, size: u32, force: bool) -> anyh
         up: Some(m.up),
         front: Some(m.front),
         title: Some(title.to_string()),
-        marker_radius: Some(0.004),
         ..Default::default()
     };
     let image = Renderer::new(&m.mesh, &Coloring::default(), &opts)
