@@ -698,22 +698,7 @@ fn run_directory(
             parts.join(", ")
         );
     }
-    if !failures.is_empty() {
-        eprintln!(
-            "{} failed:",
-            output::plural(failures.len(), "mesh", "meshes")
-        );
-        for (p, e) in &failures {
-            let e = e.strip_prefix(&format!("{}: ", p.display())).unwrap_or(e);
-            eprintln!("  {}: {e}", p.display());
-        }
-        return Err(output::Failed(format!(
-            "{} of {} failed (listed above)",
-            failures.len(),
-            output::plural(total, "mesh", "meshes")
-        ))
-        .into());
-    }
+    output::batch_result(&failures, total)?;
     if exists > 0 {
         return Err(bodymark_data::Error::Invalid {
             path: out_dir.clone(),

@@ -426,21 +426,5 @@ fn run_directory(args: &Args, opts: &FitOptions, g: &Global) -> anyhow::Result<(
             t.elapsed().as_secs_f64()
         );
     }
-    if !failed.is_empty() {
-        eprintln!(
-            "{} failed:",
-            super::output::plural(failed.len(), "mesh", "meshes")
-        );
-        for (p, e) in &failed {
-            let e = e.strip_prefix(&format!("{}: ", p.display())).unwrap_or(e);
-            eprintln!("  {}: {e}", p.display());
-        }
-        return Err(super::output::Failed(format!(
-            "{} of {} failed (listed above)",
-            failed.len(),
-            super::output::plural(listing.meshes.len(), "mesh", "meshes")
-        ))
-        .into());
-    }
-    Ok(())
+    super::output::batch_result(&failed, listing.meshes.len())
 }

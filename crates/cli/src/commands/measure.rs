@@ -215,7 +215,6 @@ pub(crate) fn measure_one(
         )
     };
     let t_prep = t0.elapsed().as_secs_f64();
-    let t1 = Instant::now();
     let input = BodyInput {
         mesh: &mesh,
         mm_per_unit: scale,
@@ -224,13 +223,7 @@ pub(crate) fn measure_one(
         parts14: &parts,
         landmarks: &lms,
     };
-    let opts = MeasureOptions {
-        only: only.map(|o| o.to_vec()),
-        ..Default::default()
-    };
-    let sheet = bodymark_measure::measure(&input, &opts)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", mesh_path.display()))?;
-    let t_measure = t1.elapsed().as_secs_f64();
+    let (sheet, t_measure) = take_sheet(&input, mesh_path, only)?;
     warnings.extend(sheet.warnings.iter().cloned());
     let mut extra = std::collections::BTreeMap::new();
     extra.insert("landmarks_from".into(), serde_json::json!(source));
@@ -263,6 +256,22 @@ pub(crate) fn measure_one(
         up,
         front,
     })
+}
+
+/// The sheet of a body, and the seconds it took.
+fn take_sheet(
+    input: &BodyInput,
+    mesh_path: &Path,
+    only: Option<&[String]>,
+) -> anyhow::Result<(Sheet, f64)> {
+    let t = Instant::now();
+    let opts = MeasureOptions {
+        only: only.map(|o| o.to_vec()),
+        ..Default::default()
+    };
+    let sheet = bodymark_measure::measure(input, &opts)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", mesh_path.display()))?;
+    Ok((sheet, t.elapsed().as_secs_f64()))
 }
 
 /// Measure the body model fitted to the scan.
@@ -304,7 +313,6 @@ fn measure_fitted(
         })
         .collect();
     let t_prep = t0.elapsed().as_secs_f64();
-    let t1 = Instant::now();
     let (up, front) = f.frame;
     let input = BodyInput {
         mesh: &body,
@@ -314,13 +322,7 @@ fn measure_fitted(
         parts14: &parts,
         landmarks: &lms,
     };
-    let mopts = MeasureOptions {
-        only: only.map(|o| o.to_vec()),
-        ..Default::default()
-    };
-    let sheet = bodymark_measure::measure(&input, &mopts)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", mesh_path.display()))?;
-    let t_measure = t1.elapsed().as_secs_f64();
+    let (sheet, t_measure) = take_sheet(&input, mesh_path, only)?;
     let mut warnings = f.warnings.clone();
     warnings.extend(sheet.warnings.iter().cloned());
     let r = &f.fitted.residuals;
@@ -585,21 +587,5 @@ fn run_directory(args: &Args, only: Option<&[String]>, g: &Global) -> anyhow::Re
             t.elapsed().as_secs_f64()
         );
     }
-    if !failed.is_empty() {
-        eprintln!(
-            "{} failed:",
-            super::output::plural(failed.len(), "mesh", "meshes")
-        );
-        for (p, e) in &failed {
-            let e = e.strip_prefix(&format!("{}: ", p.display())).unwrap_or(e);
-            eprintln!("  {}: {e}", p.display());
-        }
-        return Err(super::output::Failed(format!(
-            "{} of {} failed (listed above)",
-            failed.len(),
-            super::output::plural(listing.meshes.len(), "mesh", "meshes")
-        ))
-        .into());
-    }
-    Ok(())
+    super::output::batch_result(&failed, listing.meshes.len())
 }

@@ -34,6 +34,10 @@ pub fn run(args: Args, _g: &Global) -> anyhow::Result<()> {
         };
         outln!("  {:<14} {} ({kind})", m.name, m.summary);
     }
+    outln!(
+        "  {:<14} the body model fitted to the scan (bodymark fit), its landmarks projected onto the scan; needs the body assets at run time (body model)",
+        "fit"
+    );
     outln!("landmark sets:");
     for s in catalog::SET_NAMES {
         let n = catalog::landmark_set(s)?.len();

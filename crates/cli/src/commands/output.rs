@@ -302,6 +302,25 @@ pub fn plural(n: usize, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
 }
 
+/// End a directory run: list the meshes that failed on stderr (each error without its repeated
+/// path prefix) and fail with [`Failed`] when there were any.
+pub fn batch_result(failed: &[(std::path::PathBuf, String)], total: usize) -> anyhow::Result<()> {
+    if failed.is_empty() {
+        return Ok(());
+    }
+    eprintln!("{} failed:", plural(failed.len(), "mesh", "meshes"));
+    for (p, e) in failed {
+        let e = e.strip_prefix(&format!("{}: ", p.display())).unwrap_or(e);
+        eprintln!("  {}: {e}", p.display());
+    }
+    Err(Failed(format!(
+        "{} of {} failed (listed above)",
+        failed.len(),
+        plural(total, "mesh", "meshes")
+    ))
+    .into())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
