@@ -514,7 +514,7 @@ impl<'m> Fitter<'m> {
         out
     }
 
-    /// Residual rows of the terms at `posed` (with Jacobians when `normal` is given), and the
+    /// The normal equations of the terms at `posed` (Jacobians only when `with_jacobian`), and the
     /// priors; returns the cost.
     fn evaluate(
         &self,

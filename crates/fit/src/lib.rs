@@ -11,6 +11,7 @@
 
 // Index loops over parallel arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
+#![warn(missing_docs)]
 
 pub mod fitter;
 pub mod kinematics;
