@@ -120,6 +120,22 @@ fn the_example_body_is_fitted_measured_and_landmarked() {
 }
 
 #[test]
+fn a_body_in_the_wrong_units_is_refused_not_fitted() {
+    if !have_assets() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(repo().join("examples/body.ply"), d.join("body.ply")).unwrap();
+    // a body in metres declared as millimetres: a 1.7 mm person
+    let o = run(&["fit", "body.ply", "--units", "mm"], d);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("units"), "{e}");
+    assert!(!d.join("body.fitted.ply").exists());
+}
+
+#[test]
 fn a_sphere_is_refused_not_fitted() {
     if !have_assets() {
         return;

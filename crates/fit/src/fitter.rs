@@ -54,6 +54,9 @@ pub struct FitOptions {
     pub offset_smoothness: f64,
     /// Refuse the fit when the median scan→body distance is above this (mm).
     pub refuse_above_mm: f64,
+    /// Refuse the fit when more than this share of the fitted body is over nothing (more than
+    /// 30 mm from the scan): wrong units, or not a whole body.
+    pub refuse_uncovered: f64,
 }
 
 impl Default for FitOptions {
@@ -66,6 +69,7 @@ impl Default for FitOptions {
             surface_iterations: 8,
             offset_smoothness: 4.0,
             refuse_above_mm: 20.0,
+            refuse_uncovered: 0.3,
         }
     }
 }
@@ -140,6 +144,9 @@ const POINT_TO_POINT: f64 = 0.1;
 const POSE_PRIOR: f64 = 1.0;
 /// Shape prior, mm-equivalent per standard deviation.
 const SHAPE_PRIOR: f64 = 0.3;
+/// The range of the global scale: a fit that ends at either end is refused.
+pub const SCALE_RANGE: (f64, f64) = (0.3, 3.0);
+
 /// Scale prior: mm-equivalent per 15% of scale (units may be guessed).
 const SCALE_PRIOR: f64 = 1.0;
 /// Standard deviation of the scale prior.
@@ -383,6 +390,19 @@ impl<'m> Fitter<'m> {
         let t = Instant::now();
         let mut final_p = posed.p.clone();
         let residuals_blend = self.residuals(&scan, &final_p);
+        if !(SCALE_RANGE.0 * 1.01..=SCALE_RANGE.1 * 0.99).contains(&st.scale) {
+            return Err(Error::NotABody(format!(
+                "the body model does not fit this mesh at a plausible size (its scale went to {:.2}, the limit); are the units right (--units)?",
+                st.scale
+            )));
+        }
+        if residuals_blend.body_uncovered > opts.refuse_uncovered {
+            return Err(Error::NotABody(format!(
+                "the body model does not fit this mesh: {:.0}% of the fitted body is more than 30 mm from it (at most {:.0}% for a body scan); are the units right (--units)?",
+                residuals_blend.body_uncovered * 100.0,
+                opts.refuse_uncovered * 100.0
+            )));
+        }
         if residuals_blend.scan_to_body_median_mm > opts.refuse_above_mm {
             return Err(Error::NotABody(format!(
                 "the body model does not fit this mesh: the median distance from the scan to the fitted body is {:.0} mm (at most {:.0} mm for a body)",

@@ -455,7 +455,8 @@ impl<'m> FitModel<'m> {
     pub fn step(&self, st: &State, posed: &Posed, delta: &[f64]) -> State {
         let mut n = st.clone();
         n.translation += DVec3::new(delta[0], delta[1], delta[2]);
-        n.scale = (n.scale + delta[COL_SCALE]).clamp(0.3, 3.0);
+        n.scale = (n.scale + delta[COL_SCALE])
+            .clamp(crate::fitter::SCALE_RANGE.0, crate::fitter::SCALE_RANGE.1);
         for (k, &j) in self.fit_bones.iter().enumerate() {
             let c = COL_BONES + 3 * k;
             let w = DVec3::new(delta[c], delta[c + 1], delta[c + 2]);

@@ -329,6 +329,12 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         }
         format::check_output(p, args.force)?;
     }
+    if bodymark_mesh::io::Format::from_path(&out).is_none() {
+        bail!(
+            "{}: cannot tell the mesh format from the extension; use .ply, .obj, .off or .stl",
+            out.display()
+        );
+    }
     let fitter = fitter(&opts)?;
     let f = fit_one(
         &fitter,
