@@ -117,6 +117,23 @@ pub fn fit_scan(
             fitted.residuals.body_uncovered * 100.0
         ));
     }
+    let fm = &fitter.fm;
+    let at_bound: Vec<&str> = (0..crate::kinematics::MACRO.len())
+        // gender is 0 or 1 for most bodies: not a sign of a body outside the model
+        .filter(|&k| fm.shape_names[k] != "gender")
+        .filter(|&k| {
+            let v = fitted.state.shape[k];
+            v <= fm.shape_lo[k] + 1e-6 || v >= fm.shape_hi[k] - 1e-6
+        })
+        .map(|k| fm.shape_names[k].as_str())
+        .collect();
+    if !at_bound.is_empty() {
+        let verb = if at_bound.len() == 1 { "is" } else { "are" };
+        warnings.push(format!(
+            "the fitted {} {verb} at the end of the body model's range: the body is outside the model there, and the per-vertex offsets carry the difference",
+            at_bound.join(", ")
+        ));
+    }
     let mm = metres_per_unit * 1000.0;
     // Where the detector's landmark lies on a part of the scan that the fitted body does not
     // reach (a limb the fit missed), the detector's landmark is kept.
