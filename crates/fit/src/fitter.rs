@@ -418,8 +418,7 @@ impl<'m> Fitter<'m> {
         let inv = 1.0 / input.metres_per_unit;
         let vertices: Vec<DVec3> = final_p.iter().map(|p| *p * inv).collect();
         let blend: Vec<DVec3> = posed.p.iter().map(|p| *p * inv).collect();
-        let (_, heads, tails) = fm.rest(&st.shape)?;
-        let frames = bodymark_synth::rig::rest_frames(&fm.model.rig, &heads, &tails);
+        let frames = lin.frames.clone();
         Ok(Fitted {
             mesh: fm.model.skin.mesh(vertices.clone()),
             state: st,
@@ -555,11 +554,12 @@ impl<'m> Fitter<'m> {
                         Vec::new(),
                         vec![DVec3::ZERO; np],
                         Vec::new(),
+                        Vec::new(),
                     )
                 },
-                |(mut nm, mut jv, mut dense, mut row), chunk| {
+                |(mut nm, mut jv, mut dense, mut row, mut touched), chunk| {
                     for t in chunk {
-                        let mut touched: Vec<usize> = Vec::new();
+                        touched.clear();
                         let mut add_vertex =
                             |v: usize, s: f64, dense: &mut [DVec3], touched: &mut Vec<usize>| {
                                 if !with_jacobian {
@@ -628,7 +628,7 @@ impl<'m> Fitter<'m> {
                             dense[c] = DVec3::ZERO;
                         }
                     }
-                    (nm, jv, dense, row)
+                    (nm, jv, dense, row, touched)
                 },
             )
             .map(|(nm, ..)| nm)

@@ -60,18 +60,18 @@ pub struct Args {
     pub force: bool,
 }
 
-/// The units of a mesh: the user's, else a confident guess.
+/// The units of a mesh and metres per unit: the user's, else a confident guess (then `true`).
 pub(crate) fn units_for(
     mesh: &Mesh,
     path: &Path,
     units: Option<Units>,
-) -> anyhow::Result<(Units, f64)> {
-    let u = match units {
-        Some(u) if u != Units::Unknown => u,
+) -> anyhow::Result<(Units, f64, bool)> {
+    let (u, guessed) = match units {
+        Some(u) if u != Units::Unknown => (u, false),
         _ => {
             let g = bodymark_mesh::orient::guess_frame(mesh).units;
             if g.confidence >= 0.5 && g.units != Units::Unknown {
-                g.units
+                (g.units, true)
             } else {
                 bail!(
                     "{}: cannot tell the mesh's units from its size (best guess '{}', not confident); pass --units m|cm|mm|in",
@@ -84,7 +84,7 @@ pub(crate) fn units_for(
     let m = u
         .to_metres()
         .with_context(|| format!("units '{}' have no scale", u.as_str()))?;
-    Ok((u, m))
+    Ok((u, m, guessed))
 }
 
 /// Guide landmarks from a landmark file, checked against the mesh's units.
@@ -110,10 +110,17 @@ pub(crate) fn guide_from(path: &Path, units: Units) -> anyhow::Result<Vec<GuideL
         .collect())
 }
 
-/// The fitter on the built-in body model (loaded once per process).
-pub(crate) fn fitter(opts: &FitOptions) -> anyhow::Result<Fitter<'static>> {
-    let model = bodymark_fit::builtin_model()?;
-    Ok(Fitter::new(FitModel::new(model)?, opts))
+/// The fitter on the built-in body model, prepared once per process (a directory run fits
+/// every mesh with the same one).
+pub(crate) fn fitter() -> anyhow::Result<&'static Fitter<'static>> {
+    static F: std::sync::OnceLock<Result<Fitter<'static>, String>> = std::sync::OnceLock::new();
+    F.get_or_init(|| {
+        let model = bodymark_fit::builtin_model().map_err(|e| e.to_string())?;
+        let fm = FitModel::new(model).map_err(|e| e.to_string())?;
+        Ok(Fitter::new(fm, &FitOptions::default()))
+    })
+    .as_ref()
+    .map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// One mesh fitted.
@@ -133,7 +140,7 @@ pub(crate) fn fit_one(
 ) -> anyhow::Result<FitOne> {
     let t = Instant::now();
     let mesh = bodymark_mesh::io::read(path)?;
-    let (units, mpu) = units_for(&mesh, path, units)?;
+    let (units, mpu, _) = units_for(&mesh, path, units)?;
     let guide = landmarks.map(|l| guide_from(l, units)).transpose()?;
     let fit = bodymark_fit::fit_scan(fitter, &mesh, mpu, guide.as_deref(), opts)
         .with_context(|| format!("{}: cannot fit the body model", path.display()))?;
@@ -335,16 +342,16 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
             out.display()
         );
     }
-    let fitter = fitter(&opts)?;
+    let fitter = fitter()?;
     let f = fit_one(
-        &fitter,
+        fitter,
         &args.input,
         args.landmarks.as_deref(),
         args.units,
         &opts,
     )?;
     write_outputs(
-        &fitter,
+        fitter,
         &args.input,
         &f,
         &out,
@@ -397,7 +404,7 @@ fn run_directory(args: &Args, opts: &FitOptions, g: &Global) -> anyhow::Result<(
     }
     std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let listing = bodymark_data::dataset::list_meshes(&args.input)?;
-    let fitter = fitter(opts)?;
+    let fitter = fitter()?;
     let mut failed: Vec<(PathBuf, String)> = Vec::new();
     let mut done = 0usize;
     let t = Instant::now();
@@ -417,8 +424,8 @@ fn run_directory(args: &Args, opts: &FitOptions, g: &Global) -> anyhow::Result<(
             .landmarks
             .as_ref()
             .map(|d| d.join(format!("{stem}.landmarks.json")));
-        let r = fit_one(&fitter, path, lm.as_deref(), args.units, opts)
-            .and_then(|f| write_outputs(&fitter, path, &f, &out, Some(&params), args.force));
+        let r = fit_one(fitter, path, lm.as_deref(), args.units, opts)
+            .and_then(|f| write_outputs(fitter, path, &f, &out, Some(&params), args.force));
         match r {
             Ok(()) => done += 1,
             Err(e) => failed.push((path.clone(), format!("{e:#}"))),

@@ -103,10 +103,6 @@ pub(crate) struct Measured {
     pub front: DVec3,
 }
 
-fn mm_per_unit(u: Units) -> Option<f64> {
-    u.to_metres().map(|m| m * 1000.0)
-}
-
 /// Parts14 labels of the input vertices from labels on the working mesh (the label of the
 /// closest working-surface point's nearest corner).
 fn labels_to_input(input: &Mesh, working: &Mesh, labels: &[i32]) -> Vec<i32> {
@@ -136,23 +132,8 @@ pub(crate) fn measure_one(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let (units, guessed) = match units {
-        Some(u) if u != Units::Unknown => (u, false),
-        _ => {
-            let g = bodymark_mesh::orient::guess_frame(&mesh).units;
-            if g.confidence >= 0.5 && g.units != Units::Unknown {
-                (g.units, true)
-            } else {
-                bail!(
-                    "{}: cannot tell the mesh's units from its size (best guess '{}', not confident); pass --units m|cm|mm|in",
-                    mesh_path.display(),
-                    g.units.as_str()
-                );
-            }
-        }
-    };
-    let scale =
-        mm_per_unit(units).with_context(|| format!("units '{}' have no scale", units.as_str()))?;
+    let (units, metres, guessed) = super::fit::units_for(&mesh, mesh_path, units)?;
+    let scale = metres * 1000.0;
     let mut warnings: Vec<String> = Vec::new();
     if on == On::Fitted {
         return measure_fitted(
@@ -227,12 +208,6 @@ pub(crate) fn measure_one(
     warnings.extend(sheet.warnings.iter().cloned());
     let mut extra = std::collections::BTreeMap::new();
     extra.insert("landmarks_from".into(), serde_json::json!(source));
-    if guessed {
-        extra.insert("units_guessed".into(), serde_json::json!(true));
-    }
-    if !warnings.is_empty() {
-        extra.insert("warnings".into(), serde_json::json!(warnings));
-    }
     extra.insert("holes_filled".into(), serde_json::json!(sheet.holes_filled));
     extra.insert(
         "filled_area_m2".into(),
@@ -242,13 +217,7 @@ pub(crate) fn measure_one(
         "timings_s".into(),
         serde_json::json!({"landmarks_and_segments": t_prep, "measure": t_measure}),
     );
-    let file = MeasurementFile {
-        mesh: name,
-        units,
-        bodymark_version: env!("CARGO_PKG_VERSION").to_string(),
-        measurements: sheet.measurements.iter().map(record).collect(),
-        extra,
-    };
+    let file = sheet_file(name, units, guessed, &warnings, &sheet, extra);
     Ok(Measured {
         mesh,
         file,
@@ -288,18 +257,12 @@ fn measure_fitted(
     t0: Instant,
 ) -> anyhow::Result<Measured> {
     let opts = bodymark_fit::FitOptions::default();
-    let fitter = super::fit::fitter(&opts)?;
+    let fitter = super::fit::fitter()?;
     let guide = landmarks
         .map(|l| super::fit::guide_from(l, units))
         .transpose()?;
-    let f = bodymark_fit::fit_scan(
-        &fitter,
-        &mesh,
-        mm_per_unit / 1000.0,
-        guide.as_deref(),
-        &opts,
-    )
-    .with_context(|| format!("{}: cannot fit the body model", mesh_path.display()))?;
+    let f = bodymark_fit::fit_scan(fitter, &mesh, mm_per_unit / 1000.0, guide.as_deref(), &opts)
+        .with_context(|| format!("{}: cannot fit the body model", mesh_path.display()))?;
     let body = f.fitted.mesh.clone();
     let parts = fitter.fm.skin_parts14();
     let lms: Vec<InputLandmark> = fitter
@@ -333,23 +296,11 @@ fn measure_fitted(
         serde_json::json!("the fitted body (bodymark fit)"),
     );
     extra.insert("fit_residuals".into(), serde_json::json!(r));
-    if guessed {
-        extra.insert("units_guessed".into(), serde_json::json!(true));
-    }
-    if !warnings.is_empty() {
-        extra.insert("warnings".into(), serde_json::json!(warnings));
-    }
     extra.insert(
         "timings_s".into(),
         serde_json::json!({"fit": t_prep, "measure": t_measure}),
     );
-    let file = MeasurementFile {
-        mesh: name,
-        units,
-        bodymark_version: env!("CARGO_PKG_VERSION").to_string(),
-        measurements: sheet.measurements.iter().map(record).collect(),
-        extra,
-    };
+    let file = sheet_file(name, units, guessed, &warnings, &sheet, extra);
     Ok(Measured {
         mesh: body,
         file,
@@ -357,6 +308,30 @@ fn measure_fitted(
         up,
         front,
     })
+}
+
+/// The measurement file of a sheet: `extra` plus the units guess and the warnings.
+fn sheet_file(
+    name: String,
+    units: Units,
+    guessed: bool,
+    warnings: &[String],
+    sheet: &Sheet,
+    mut extra: std::collections::BTreeMap<String, serde_json::Value>,
+) -> MeasurementFile {
+    if guessed {
+        extra.insert("units_guessed".into(), serde_json::json!(true));
+    }
+    if !warnings.is_empty() {
+        extra.insert("warnings".into(), serde_json::json!(warnings));
+    }
+    MeasurementFile {
+        mesh: name,
+        units,
+        bodymark_version: env!("CARGO_PKG_VERSION").to_string(),
+        measurements: sheet.measurements.iter().map(record).collect(),
+        extra,
+    }
 }
 
 fn record(m: &bodymark_measure::Measurement) -> MeasurementRecord {
