@@ -547,17 +547,13 @@ impl<'m> Fitter<'m> {
         let np = fm.np();
         let mut normal = terms
             .par_chunks(256)
-            .fold(
-                || {
-                    (
-                        Normal::new(np),
-                        Vec::new(),
-                        vec![DVec3::ZERO; np],
-                        Vec::new(),
-                        Vec::new(),
-                    )
-                },
-                |(mut nm, mut jv, mut dense, mut row, mut touched), chunk| {
+            // one normal-equation block per fixed chunk, summed in chunk order below: the
+            // result does not depend on how the threads share the chunks
+            .map_init(
+                || (Vec::new(), vec![DVec3::ZERO; np], Vec::new(), Vec::new()),
+                |scratch, chunk| {
+                    let (mut jv, mut dense, mut row, mut touched) = std::mem::take(scratch);
+                    let mut nm = Normal::new(np);
                     for t in chunk {
                         touched.clear();
                         let mut add_vertex =
@@ -628,11 +624,13 @@ impl<'m> Fitter<'m> {
                             dense[c] = DVec3::ZERO;
                         }
                     }
-                    (nm, jv, dense, row, touched)
+                    *scratch = (jv, dense, row, touched);
+                    nm
                 },
             )
-            .map(|(nm, ..)| nm)
-            .reduce(|| Normal::new(np), Normal::merge);
+            .collect::<Vec<Normal>>()
+            .into_iter()
+            .fold(Normal::new(np), Normal::merge);
         // priors
         let c0 = fm.col_shape();
         for k in 0..fm.ns() {

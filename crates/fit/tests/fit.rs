@@ -297,3 +297,39 @@ fn a_mesh_that_is_not_a_body_is_refused() {
         other => panic!("expected a refusal, got {:?}", other.map(|f| f.residuals)),
     }
 }
+
+#[test]
+fn the_fit_is_the_same_on_one_thread_and_on_two() {
+    let Some(m) = model() else {
+        eprintln!("skipped: no body assets");
+        return;
+    };
+    let fm = FitModel::new(m).unwrap();
+    let st = random_state(&fm, 13, 0.1);
+    let t = truth(&fm, &st);
+    let scan = scan_of(&fm, &t);
+    let lms = guides(&fm, &t, 0.01, 2);
+    let (up, front) = frame_of(&st, &fm);
+    let opts = FitOptions {
+        offsets: false,
+        surface_iterations: 3,
+        ..Default::default()
+    };
+    let fitter = Fitter::new(fm, &opts);
+    let input = FitInput {
+        mesh: &scan,
+        metres_per_unit: 1.0,
+        up,
+        front,
+        landmarks: &lms,
+    };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| fitter.fit(&input, &opts).unwrap().vertices)
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a.iter().zip(&b).all(|(x, y)| x == y), "the fits differ");
+}
