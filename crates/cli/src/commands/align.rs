@@ -1,6 +1,6 @@
 //! `bodymark align`: move a body into its own body frame.
 
-use super::segment::{check_new, frame_json, load_segmenter, report};
+use super::segment::{check_new, file_name, frame_json, load_segmenter, report};
 use super::Global;
 use anyhow::Context;
 use bodymark_mesh::io::{Format, PlyExtras};
@@ -64,9 +64,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         .segment(&mesh)
         .with_context(|| format!("cannot align {}", args.mesh.display()))?;
     report(&args.mesh, &r, g);
-    let (rot, t) = r.frame.aligning_transform();
-    let mut aligned = mesh.clone();
-    aligned.transform(rot, t);
+    let aligned = bodymark_api::segment::aligned(&mesh, &r);
     let bytes = match format {
         Format::Ply => bodymark_mesh::io::encode_ply(
             &aligned,
@@ -84,18 +82,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         bodymark_data::format::write_json(p, &frame_json(&r, &args.mesh), args.force)?;
     }
     if let Some(p) = &args.parts {
-        let file = bodymark_data::format::PartsFile {
-            mesh: args
-                .output
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default(),
-            parts: bodymark_data::catalog::PARTS14
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
-            labels: r.parts14.clone(),
-        };
+        let file = bodymark_api::segment::parts_file(&r, &file_name(&args.output), false);
         file.write(p, args.force)?;
     }
     if !g.quiet {

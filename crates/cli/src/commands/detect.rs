@@ -4,7 +4,6 @@ use super::{output, Global};
 use anyhow::{bail, Context};
 use bodymark_data::catalog;
 use bodymark_data::format::{self, LandmarkFile};
-use bodymark_landmark::{Landmarker, ModelFile};
 use bodymark_mesh::Units;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -104,75 +103,22 @@ pub struct Args {
     pub skip_existing: bool,
 }
 
-/// The landmarker to run and a description of where it came from.
-pub(crate) struct Chosen {
-    pub landmarker: Box<dyn Landmarker>,
-    pub source: String,
-    /// The model file's absolute path (`--model`), recorded in the outputs so that `eval`
-    /// can tell when it scores the model's training data.
-    pub model_file: Option<PathBuf>,
-}
+pub(crate) use bodymark_api::Chosen;
 
-/// Pick the landmarker: `--model`, else `--method`'s built-in model, else the default
-/// (`phds` when built in, else the first method with a built-in model).
+/// Pick the landmarker (see [`bodymark_api::choose`]); its warning goes to stderr unless
+/// `--quiet`.
 pub(crate) fn choose(
     model: Option<&Path>,
     method: Option<&str>,
     g: &Global,
 ) -> anyhow::Result<Chosen> {
-    if let Some(path) = model {
-        let file = ModelFile::read(path)?;
-        let landmarker = bodymark_landmark::load_model(&file)
-            .with_context(|| format!("loading the model {}", path.display()))?;
-        return Ok(Chosen {
-            source: path.display().to_string(),
-            landmarker,
-            model_file: path.canonicalize().ok(),
-        });
+    let chosen = bodymark_api::choose(model, method)?;
+    if let Some(w) = &chosen.warning {
+        if !g.quiet {
+            eprintln!("warning: {w}");
+        }
     }
-    if method == Some("fit") {
-        return Ok(Chosen {
-            landmarker: Box::new(bodymark_fit::FitLandmarker::builtin()?),
-            source: "fit (the body model fitted to the scan)".to_string(),
-            model_file: None,
-        });
-    }
-    if let Some(name) = method {
-        let m = bodymark_landmark::method(name)?;
-        let Some(builtin) = m.builtin else {
-            bail!(
-                "method '{name}' has no built-in model: train one with `bodymark train --method {name} --data DIR -o model.bmm` and pass --model model.bmm"
-            );
-        };
-        return Ok(Chosen {
-            landmarker: builtin()?,
-            source: format!("{name} (built-in)"),
-            model_file: None,
-        });
-    }
-    let preferred = bodymark_landmark::METHODS
-        .iter()
-        .find(|m| m.name == "phds" && m.builtin.is_some())
-        .or_else(|| {
-            bodymark_landmark::METHODS
-                .iter()
-                .find(|m| m.builtin.is_some())
-        });
-    let Some(m) = preferred else {
-        bail!("this build has no built-in model: pass --model F (train one with `bodymark train`)");
-    };
-    if (m.name.starts_with("random") || m.name.starts_with("template")) && !g.quiet {
-        eprintln!(
-            "warning: no trained default model in this build; using the '{}' baseline, whose landmarks are not meaningful. Pass --model F from `bodymark train`.",
-            m.name
-        );
-    }
-    let b = m.builtin.expect("filtered on builtin");
-    Ok(Chosen {
-        landmarker: b()?,
-        source: format!("{} (built-in)", m.name),
-        model_file: None,
-    })
+    Ok(chosen)
 }
 
 /// Run the landmarker on one mesh and build the output record.
@@ -190,52 +136,12 @@ fn detect_one(
     let t0 = Instant::now();
     let mesh = bodymark_mesh::io::read(mesh_path)?;
     let read_s = t0.elapsed().as_secs_f64();
-    let mut pred = chosen
-        .landmarker
-        .predict(&mesh)
-        .with_context(|| format!("{}: landmark detection failed", mesh_path.display()))?;
-    if let Some(only) = only {
-        pred.landmarks.retain(|d| only.contains(&d.name));
-    }
-    pred.timings.insert(
-        0,
-        bodymark_landmark::StageTime {
-            stage: "read".into(),
-            seconds: read_s,
-        },
-    );
     let name = mesh_path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    // Units: the user's, else the guess `info` shows when it is confident.
-    let (units, guessed) = if units == Units::Unknown {
-        let guess = bodymark_mesh::orient::guess_frame(&mesh).units;
-        if guess.confidence >= 0.5 {
-            (guess.units, guess.units != Units::Unknown)
-        } else {
-            (Units::Unknown, false)
-        }
-    } else {
-        (units, false)
-    };
-    let mut file = pred.to_landmark_file(&name, units, chosen.landmarker.method());
-    if guessed {
-        file.extra
-            .insert("units_guessed".into(), serde_json::json!(true));
-    }
-    file.extra
-        .insert("model".into(), serde_json::json!(chosen.source));
-    if let Some(p) = &chosen.model_file {
-        file.extra.insert(
-            "model_file".into(),
-            serde_json::json!(p.display().to_string()),
-        );
-    }
-    file.extra.insert(
-        "bodymark_version".into(),
-        serde_json::json!(env!("CARGO_PKG_VERSION")),
-    );
+    let label = mesh_path.display().to_string();
+    let file = bodymark_api::detect(&mesh, &name, &label, chosen, only, units, Some(read_s))?;
     Ok((
         mesh,
         Detected {

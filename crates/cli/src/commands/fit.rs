@@ -3,8 +3,8 @@
 use super::Global;
 use anyhow::{bail, Context};
 use bodymark_data::format::{self, LandmarkFile};
-use bodymark_fit::{FitModel, FitOptions, Fitter, GuideLandmark, ScanFit};
-use bodymark_mesh::{DVec3, Mesh, Units};
+use bodymark_fit::{FitOptions, Fitter};
+use bodymark_mesh::{Mesh, Units};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -60,75 +60,12 @@ pub struct Args {
     pub force: bool,
 }
 
-/// The units of a mesh and metres per unit: the user's, else a confident guess (then `true`).
-pub(crate) fn units_for(
-    mesh: &Mesh,
-    path: &Path,
-    units: Option<Units>,
-) -> anyhow::Result<(Units, f64, bool)> {
-    let (u, guessed) = match units {
-        Some(u) if u != Units::Unknown => (u, false),
-        _ => {
-            let g = bodymark_mesh::orient::guess_frame(mesh).units;
-            if g.confidence >= 0.5 && g.units != Units::Unknown {
-                (g.units, true)
-            } else {
-                bail!(
-                    "{}: cannot tell the mesh's units from its size (best guess '{}', not confident); pass --units m|cm|mm|in",
-                    path.display(),
-                    g.units.as_str()
-                );
-            }
-        }
-    };
-    let m = u
-        .to_metres()
-        .with_context(|| format!("units '{}' have no scale", u.as_str()))?;
-    Ok((u, m, guessed))
-}
+pub(crate) use bodymark_api::fit::fitter;
 
-/// Guide landmarks from a landmark file, checked against the mesh's units.
-pub(crate) fn guide_from(path: &Path, units: Units) -> anyhow::Result<Vec<GuideLandmark>> {
-    let lf = LandmarkFile::read(path)?;
-    if lf.units != Units::Unknown && lf.units != units {
-        bail!(
-            "{}: the landmarks are in '{}' but the mesh is in '{}'; pass --units {}",
-            path.display(),
-            lf.units.as_str(),
-            units.as_str(),
-            lf.units.as_str()
-        );
-    }
-    Ok(lf
-        .landmarks
-        .iter()
-        .map(|l| GuideLandmark {
-            name: l.name.clone(),
-            position: DVec3::from_array(l.position),
-            confidence: l.confidence.unwrap_or(1.0),
-        })
-        .collect())
-}
-
-/// The fitter on the built-in body model, prepared once per process (a directory run fits
-/// every mesh with the same one).
-pub(crate) fn fitter() -> anyhow::Result<&'static Fitter<'static>> {
-    static F: std::sync::OnceLock<Result<Fitter<'static>, String>> = std::sync::OnceLock::new();
-    F.get_or_init(|| {
-        let model = bodymark_fit::builtin_model().map_err(|e| e.to_string())?;
-        let fm = FitModel::new(model).map_err(|e| e.to_string())?;
-        Ok(Fitter::new(fm, &FitOptions::default()))
-    })
-    .as_ref()
-    .map_err(|e| anyhow::anyhow!("{e}"))
-}
-
-/// One mesh fitted.
+/// One mesh fitted: the scan and its fit.
 pub(crate) struct FitOne {
     pub mesh: Mesh,
-    pub units: Units,
-    pub fit: ScanFit,
-    pub seconds: f64,
+    pub one: bodymark_api::fit::FitOne,
 }
 
 pub(crate) fn fit_one(
@@ -138,97 +75,28 @@ pub(crate) fn fit_one(
     units: Option<Units>,
     opts: &FitOptions,
 ) -> anyhow::Result<FitOne> {
-    let t = Instant::now();
     let mesh = bodymark_mesh::io::read(path)?;
-    let (units, mpu, _) = units_for(&mesh, path, units)?;
-    let guide = landmarks.map(|l| guide_from(l, units)).transpose()?;
-    let fit = bodymark_fit::fit_scan(fitter, &mesh, mpu, guide.as_deref(), opts)
-        .with_context(|| format!("{}: cannot fit the body model", path.display()))?;
-    Ok(FitOne {
-        mesh,
+    let lf = landmarks.map(LandmarkFile::read).transpose()?;
+    let lp = landmarks.map(|p| p.display().to_string());
+    let one = bodymark_api::fit::fit(
+        fitter,
+        &mesh,
+        &path.display().to_string(),
+        lf.as_ref().zip(lp.as_deref()),
         units,
-        fit,
-        seconds: t.elapsed().as_secs_f64(),
-    })
+        opts,
+    )?;
+    Ok(FitOne { mesh, one })
 }
 
 /// The parameters file.
 fn params_json(fitter: &Fitter, path: &Path, f: &FitOne) -> serde_json::Value {
-    use serde_json::json;
-    let fm = &fitter.fm;
-    let st = &f.fit.fitted.state;
-    let local = fm.local_rotations(&f.fit.fitted.frames, st);
-    let mut pose = serde_json::Map::new();
-    for &j in &fm.fit_bones {
-        let e = bodymark_fit::kinematics::euler_from(local[j]);
-        pose.insert(
-            fm.model.rig.bones[j].name.clone(),
-            json!(e.map(|x| (x.to_degrees() * 1000.0).round() / 1000.0)),
-        );
-    }
-    let shape: serde_json::Map<String, serde_json::Value> = fm
-        .shape_names
-        .iter()
-        .zip(&st.shape)
-        .map(|(n, v)| (n.clone(), json!(v)))
-        .collect();
-    let mpu = f.units.to_metres().unwrap_or(1.0);
-    let fitted_mesh = &f.fit.fitted.mesh;
-    let lms: Vec<serde_json::Value> = fm
-        .landmarks
-        .iter()
-        .map(|l| {
-            let x = fitted_mesh.point_at(&l.point);
-            let on = f.fit.landmarks.iter().find(|d| d.name == l.name);
-            json!({
-                "name": l.name,
-                "fitted": x.to_array(),
-                "on_scan": on.map(|d| d.position.to_array()),
-                "distance_mm": on.map(|d| d.position.distance(x) * mpu * 1000.0),
-            })
-        })
-        .collect();
-    let bvh = bodymark_mesh::bvh::Bvh::new(fitted_mesh);
-    let corr: Vec<u32> = {
-        use rayon::prelude::*;
-        f.mesh
-            .positions
-            .par_iter()
-            .map(|&x| fitted_mesh.nearest_corner(&bvh.closest_point(x).point))
-            .collect()
-    };
-    json!({
-        "mesh": path.file_name().map(|n| n.to_string_lossy().into_owned()),
-        "units": f.units.as_str(),
-        "bodymark_version": env!("CARGO_PKG_VERSION"),
-        "model": "MakeHuman hm08 skin (13,348 vertices), anny 0.6.2 assets",
-        "phenotype": fm.phenotype(&st.shape),
-        "shape": shape,
-        "pose_degrees": pose,
-        "pose_convention": "per bone, Blender Euler XYZ in the bone's rest frame, relative to the A pose; the root's rotation is the global orientation",
-        "scale": st.scale,
-        "translation": (st.translation / mpu).to_array(),
-        "frame": {"up": f.fit.frame.0.to_array(), "front": f.fit.frame.1.to_array()},
-        "residuals": f.fit.fitted.residuals,
-        "residuals_shape_and_pose": f.fit.fitted.residuals_blend,
-        "costs": f.fit.fitted.costs,
-        "timings_s": {
-            "detector": f.fit.detector_seconds,
-            "stages": f.fit.fitted.timings,
-            "total": f.seconds,
-        },
-        "warnings": f.fit.warnings,
-        "landmarks": lms,
-        "correspondence": {
-            "what": "for every scan vertex, the nearest vertex of the fitted body (its index in the model's skin topology, the same for every fit)",
-            "scan_to_body": corr,
-        },
-    })
+    bodymark_api::fit::params_json(fitter, &f.mesh, &super::segment::file_name(path), &f.one)
 }
 
 fn render(f: &FitOne, title: &str, out: &Path, size: u32, force: bool) -> anyhow::Result<()> {
     use bodymark_render::{Coloring, Image, Marker, MarkerStyle, RenderOptions, Renderer, View};
-    let (up, front) = f.fit.frame;
+    let (up, front) = f.one.fit.frame;
     let opts = |t: String| RenderOptions {
         views: vec![View::Front, View::Left, View::Back],
         width: (size * 4 / 5).max(80),
@@ -239,6 +107,7 @@ fn render(f: &FitOne, title: &str, out: &Path, size: u32, force: bool) -> anyhow
         ..Default::default()
     };
     let markers: Vec<Marker> = f
+        .one
         .fit
         .landmarks
         .iter()
@@ -256,8 +125,9 @@ fn render(f: &FitOne, title: &str, out: &Path, size: u32, force: bool) -> anyhow
     )?
     .render(&markers)?;
     let bvh = bodymark_mesh::bvh::Bvh::new(&f.mesh);
-    let mm = f.units.to_metres().unwrap_or(1.0) * 1000.0;
+    let mm = f.one.units.to_metres().unwrap_or(1.0) * 1000.0;
     let values: Vec<f64> = f
+        .one
         .fit
         .fitted
         .mesh
@@ -266,7 +136,7 @@ fn render(f: &FitOne, title: &str, out: &Path, size: u32, force: bool) -> anyhow
         .map(|&x| bvh.closest_point(x).distance * mm)
         .collect();
     let body = Renderer::new(
-        &f.fit.fitted.mesh,
+        &f.one.fit.fitted.mesh,
         &Coloring::Scalar {
             values,
             range: Some((0.0, 20.0)),
@@ -305,7 +175,7 @@ fn write_outputs(
             out.display()
         )
     })?;
-    let bytes = bodymark_mesh::io::encode(&f.fit.fitted.mesh, fmt)?;
+    let bytes = bodymark_mesh::io::encode(&f.one.fit.fitted.mesh, fmt)?;
     format::write_bytes(out, &bytes, force)?;
     if let Some(p) = params {
         let v = params_json(fitter, path, f);
@@ -367,14 +237,14 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         render(&f, &title, r, args.size, args.force)?;
     }
     if !g.quiet {
-        for w in &f.fit.warnings {
+        for w in &f.one.fit.warnings {
             eprintln!("warning: {w}");
         }
-        let r = &f.fit.fitted.residuals;
+        let r = &f.one.fit.fitted.residuals;
         eprintln!(
             "{}: fitted in {:.1} s; scan to body {:.1} mm mean ({:.1} median, {:.1} p95), body to scan {:.1} mm, {:.0}% of the body over holes -> {}",
             args.input.display(),
-            f.seconds,
+            f.one.seconds,
             r.scan_to_body_mean_mm,
             r.scan_to_body_median_mm,
             r.scan_to_body_p95_mm,

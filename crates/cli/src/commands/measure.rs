@@ -2,9 +2,8 @@
 
 use super::Global;
 use anyhow::{bail, Context};
-use bodymark_data::format::{self, LandmarkFile, MeasurementFile, MeasurementRecord};
-use bodymark_measure::{BodyInput, InputLandmark, MeasureOptions, Sheet};
-use bodymark_mesh::{DVec3, Mesh, Units};
+use bodymark_data::format::{self, LandmarkFile, MeasurementFile};
+use bodymark_mesh::{Mesh, Units};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -94,28 +93,28 @@ pub struct Args {
     pub force: bool,
 }
 
-/// One mesh measured.
-pub(crate) struct Measured {
-    pub mesh: Mesh,
-    pub file: MeasurementFile,
-    pub sheet: Sheet,
-    pub up: DVec3,
-    pub front: DVec3,
+impl From<On> for bodymark_api::measure::On {
+    fn from(o: On) -> Self {
+        match o {
+            On::Scan => bodymark_api::measure::On::Scan,
+            On::Fitted => bodymark_api::measure::On::Fitted,
+        }
+    }
 }
 
-/// Parts14 labels of the input vertices from labels on the working mesh (the label of the
-/// closest working-surface point's nearest corner).
-fn labels_to_input(input: &Mesh, working: &Mesh, labels: &[i32]) -> Vec<i32> {
-    use rayon::prelude::*;
-    let bvh = bodymark_mesh::bvh::Bvh::new(working);
-    input
-        .positions
-        .par_iter()
-        .map(|&x| match bvh.try_closest_point(x) {
-            Some(h) => labels[working.nearest_corner(&h.point) as usize],
-            None => -1,
-        })
-        .collect()
+/// One mesh measured: the scan and what [`bodymark_api::measure::measure`] gives.
+pub(crate) struct Measured {
+    /// The scan as read.
+    pub scan: Mesh,
+    /// The sheet and document.
+    pub m: bodymark_api::measure::Measured,
+}
+
+impl Measured {
+    /// The body the tapes went around: the fitted body, else the scan.
+    fn body(&self) -> &Mesh {
+        self.m.body.as_ref().unwrap_or(&self.scan)
+    }
 }
 
 /// Measure one mesh.
@@ -126,225 +125,20 @@ pub(crate) fn measure_one(
     only: Option<&[String]>,
     on: On,
 ) -> anyhow::Result<Measured> {
-    let t0 = Instant::now();
-    let mesh = bodymark_mesh::io::read(mesh_path)?;
-    let name = mesh_path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let (units, metres, guessed) = super::fit::units_for(&mesh, mesh_path, units)?;
-    let scale = metres * 1000.0;
-    let mut warnings: Vec<String> = Vec::new();
-    if on == On::Fitted {
-        return measure_fitted(
-            mesh, mesh_path, name, landmarks, units, guessed, scale, only, t0,
-        );
-    }
-    let (lms, parts, up, front, source) = if let Some(lp) = landmarks {
-        let lf = LandmarkFile::read(lp)?;
-        if lf.units != Units::Unknown && lf.units != units {
-            bail!(
-                "{}: the landmarks are in '{}' but the mesh is measured in '{}'; pass --units {}",
-                lp.display(),
-                lf.units.as_str(),
-                units.as_str(),
-                lf.units.as_str()
-            );
-        }
-        let seg = bodymark_segment::Segmenter::default_model()?
-            .segment(&mesh)
-            .with_context(|| format!("segmenting {}", mesh_path.display()))?;
-        warnings.extend(seg.warnings.iter().map(|w| w.to_string()));
-        let lms: Vec<InputLandmark> = lf
-            .landmarks
-            .iter()
-            .map(|l| InputLandmark {
-                name: l.name.clone(),
-                position: DVec3::from_array(l.position),
-                confidence: l.confidence.unwrap_or(1.0),
-            })
-            .collect();
-        (
-            lms,
-            seg.parts14,
-            seg.frame.up,
-            seg.frame.front,
-            lp.display().to_string(),
-        )
-    } else {
-        let phds = bodymark_landmark::phds::builtin_phds()?;
-        let (pred, seg) = phds
-            .predict_with_segmentation(&mesh)
-            .with_context(|| format!("finding the landmarks of {}", mesh_path.display()))?;
-        warnings.extend(pred.warnings.iter().cloned());
-        let parts = labels_to_input(&mesh, &seg.working.mesh, &seg.working.parts14);
-        let lms: Vec<InputLandmark> = pred
-            .landmarks
-            .iter()
-            .map(|d| InputLandmark {
-                name: d.name.to_string(),
-                position: d.position,
-                confidence: d.confidence,
-            })
-            .collect();
-        (
-            lms,
-            parts,
-            seg.frame.up,
-            seg.frame.front,
-            "phds (built-in)".to_string(),
-        )
-    };
-    let t_prep = t0.elapsed().as_secs_f64();
-    let input = BodyInput {
-        mesh: &mesh,
-        mm_per_unit: scale,
-        up,
-        front,
-        parts14: &parts,
-        landmarks: &lms,
-    };
-    let (sheet, t_measure) = take_sheet(&input, mesh_path, only)?;
-    warnings.extend(sheet.warnings.iter().cloned());
-    let mut extra = std::collections::BTreeMap::new();
-    extra.insert("landmarks_from".into(), serde_json::json!(source));
-    extra.insert("holes_filled".into(), serde_json::json!(sheet.holes_filled));
-    extra.insert(
-        "filled_area_m2".into(),
-        serde_json::json!(sheet.filled_area_m2),
-    );
-    extra.insert(
-        "timings_s".into(),
-        serde_json::json!({"landmarks_and_segments": t_prep, "measure": t_measure}),
-    );
-    let file = sheet_file(name, units, guessed, &warnings, &sheet, extra);
-    Ok(Measured {
-        mesh,
-        file,
-        sheet,
-        up,
-        front,
-    })
-}
-
-/// The sheet of a body, and the seconds it took.
-fn take_sheet(
-    input: &BodyInput,
-    mesh_path: &Path,
-    only: Option<&[String]>,
-) -> anyhow::Result<(Sheet, f64)> {
-    let t = Instant::now();
-    let opts = MeasureOptions {
-        only: only.map(|o| o.to_vec()),
-        ..Default::default()
-    };
-    let sheet = bodymark_measure::measure(input, &opts)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", mesh_path.display()))?;
-    Ok((sheet, t.elapsed().as_secs_f64()))
-}
-
-/// Measure the body model fitted to the scan.
-#[allow(clippy::too_many_arguments)]
-fn measure_fitted(
-    mesh: Mesh,
-    mesh_path: &Path,
-    name: String,
-    landmarks: Option<&Path>,
-    units: Units,
-    guessed: bool,
-    mm_per_unit: f64,
-    only: Option<&[String]>,
-    t0: Instant,
-) -> anyhow::Result<Measured> {
-    let opts = bodymark_fit::FitOptions::default();
-    let fitter = super::fit::fitter()?;
-    let guide = landmarks
-        .map(|l| super::fit::guide_from(l, units))
-        .transpose()?;
-    let f = bodymark_fit::fit_scan(fitter, &mesh, mm_per_unit / 1000.0, guide.as_deref(), &opts)
-        .with_context(|| format!("{}: cannot fit the body model", mesh_path.display()))?;
-    let body = f.fitted.mesh.clone();
-    let parts = fitter.fm.skin_parts14();
-    let lms: Vec<InputLandmark> = fitter
-        .fm
-        .landmarks
-        .iter()
-        .map(|l| InputLandmark {
-            name: l.name.to_string(),
-            position: body.point_at(&l.point),
-            confidence: 1.0,
-        })
-        .collect();
-    let t_prep = t0.elapsed().as_secs_f64();
-    let (up, front) = f.frame;
-    let input = BodyInput {
-        mesh: &body,
-        mm_per_unit,
-        up,
-        front,
-        parts14: &parts,
-        landmarks: &lms,
-    };
-    let (sheet, t_measure) = take_sheet(&input, mesh_path, only)?;
-    let mut warnings = f.warnings.clone();
-    warnings.extend(sheet.warnings.iter().cloned());
-    let r = &f.fitted.residuals;
-    let mut extra = std::collections::BTreeMap::new();
-    extra.insert("measured_on".into(), serde_json::json!("fitted body"));
-    extra.insert(
-        "landmarks_from".into(),
-        serde_json::json!("the fitted body (bodymark fit)"),
-    );
-    extra.insert("fit_residuals".into(), serde_json::json!(r));
-    extra.insert(
-        "timings_s".into(),
-        serde_json::json!({"fit": t_prep, "measure": t_measure}),
-    );
-    let file = sheet_file(name, units, guessed, &warnings, &sheet, extra);
-    Ok(Measured {
-        mesh: body,
-        file,
-        sheet,
-        up,
-        front,
-    })
-}
-
-/// The measurement file of a sheet: `extra` plus the units guess and the warnings.
-fn sheet_file(
-    name: String,
-    units: Units,
-    guessed: bool,
-    warnings: &[String],
-    sheet: &Sheet,
-    mut extra: std::collections::BTreeMap<String, serde_json::Value>,
-) -> MeasurementFile {
-    if guessed {
-        extra.insert("units_guessed".into(), serde_json::json!(true));
-    }
-    if !warnings.is_empty() {
-        extra.insert("warnings".into(), serde_json::json!(warnings));
-    }
-    MeasurementFile {
-        mesh: name,
+    let scan = bodymark_mesh::io::read(mesh_path)?;
+    let lf = landmarks.map(LandmarkFile::read).transpose()?;
+    let lp = landmarks.map(|p| p.display().to_string());
+    let guide = lf.as_ref().zip(lp.as_deref());
+    let m = bodymark_api::measure::measure(
+        &scan,
+        &super::segment::file_name(mesh_path),
+        &mesh_path.display().to_string(),
+        guide,
         units,
-        bodymark_version: env!("CARGO_PKG_VERSION").to_string(),
-        measurements: sheet.measurements.iter().map(record).collect(),
-        extra,
-    }
-}
-
-fn record(m: &bodymark_measure::Measurement) -> MeasurementRecord {
-    MeasurementRecord {
-        name: m.def.name.to_string(),
-        value: m.value,
-        unit: m.def.unit.to_string(),
-        definition: m.def.definition(),
-        landmarks: m.def.landmarks.iter().map(|s| s.to_string()).collect(),
-        confidence: m.confidence,
-        warnings: m.warnings.clone(),
-        path: (!m.path.is_empty()).then(|| m.path.iter().map(|p| p.to_array()).collect()),
-    }
+        only,
+        on.into(),
+    )?;
+    Ok(Measured { scan, m })
 }
 
 fn csv(file: &MeasurementFile) -> String {
@@ -379,6 +173,8 @@ fn write_output(
 
 /// Draw the tapes and rulers of a measured body.
 fn render(m: &Measured, title: &str, out: &Path, size: u32, force: bool) -> anyhow::Result<()> {
+    let body = m.body();
+    let m = &m.m;
     use bodymark_data::measurements::MeasurementKind as K;
     use bodymark_render::{Coloring, Marker, MarkerStyle, Polyline, RenderOptions, Renderer, View};
     let mut lines = Vec::new();
@@ -426,7 +222,7 @@ fn render(m: &Measured, title: &str, out: &Path, size: u32, force: bool) -> anyh
         title: Some(title.to_string()),
         ..Default::default()
     };
-    let image = Renderer::new(&m.mesh, &Coloring::default(), &opts)
+    let image = Renderer::new(body, &Coloring::default(), &opts)
         .with_context(|| format!("cannot draw {title}"))?
         .render_with_polylines(&markers, &lines)?;
     format::write_bytes(out, &image.to_png()?, force)?;
@@ -442,11 +238,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
             .collect()
     });
     if let Some(o) = &only {
-        for n in o {
-            if bodymark_data::measurements::measurement(n).is_none() {
-                bail!("unknown measurement '{n}'; `bodymark methods --measurements` lists them");
-            }
-        }
+        bodymark_api::measure::check_names(o)?;
     }
     if args.input.is_dir() {
         return run_directory(&args, only.as_deref(), g);
@@ -473,10 +265,11 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         only.as_deref(),
         args.on,
     )?;
-    write_output(&m.file, &out, fmt, args.force)?;
+    write_output(&m.m.file, &out, fmt, args.force)?;
     if let Some(r) = &args.render {
-        render(&m, &m.file.mesh, r, args.size, args.force)?;
+        render(&m, &m.m.file.mesh, r, args.size, args.force)?;
     }
+    let m = &m.m;
     if !g.quiet {
         if let Some(w) = m.file.extra.get("warnings").and_then(|w| w.as_array()) {
             for x in w {
@@ -548,7 +341,7 @@ fn run_directory(args: &Args, only: Option<&[String]>, g: &Global) -> anyhow::Re
             }
         }
         match measure_one(path, lm.as_deref(), args.units, only, args.on)
-            .and_then(|m| write_output(&m.file, &out, fmt, args.force))
+            .and_then(|m| write_output(&m.m.file, &out, fmt, args.force))
         {
             Ok(()) => done += 1,
             Err(e) => failed.push((path.clone(), format!("{e:#}"))),

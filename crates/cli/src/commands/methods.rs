@@ -26,18 +26,9 @@ pub fn run(args: Args, _g: &Global) -> anyhow::Result<()> {
         return measurement_table(true);
     }
     outln!("methods:");
-    for m in bodymark_landmark::METHODS {
-        let kind = match (m.train.is_some(), m.builtin.is_some()) {
-            (true, true) => "trainable, built-in model",
-            (true, false) => "trainable",
-            (false, _) => "rule-based",
-        };
-        outln!("  {:<14} {} ({kind})", m.name, m.summary);
+    for m in bodymark_api::methods() {
+        outln!("  {:<14} {} ({})", m.name, m.summary, m.kind);
     }
-    outln!(
-        "  {:<14} the body model fitted to the scan (bodymark fit), its landmarks projected onto the scan; needs the body assets at run time (body model)",
-        "fit"
-    );
     outln!("landmark sets:");
     for s in catalog::SET_NAMES {
         let n = catalog::landmark_set(s)?.len();

@@ -183,24 +183,11 @@ pub fn exit_code(e: &anyhow::Error) -> i32 {
     e.chain().find_map(classify).unwrap_or(2)
 }
 
-/// The lines `main` prints for an error: the error, then each cause whose text the line
-/// before does not already contain (a cause often repeats inside its wrapper's message),
-/// without a leading `PATH: ` that the line before names already.
+/// The lines `main` prints for an error (see [`bodymark_api::error_lines`]), the first
+/// prefixed by `error: `.
 pub fn error_lines(e: &anyhow::Error) -> Vec<String> {
-    let mut lines = vec![format!("error: {e}")];
-    let mut prev = e.to_string();
-    for cause in e.chain().skip(1) {
-        let full = cause.to_string();
-        if !prev.contains(&full) {
-            // `PATH: what` under a line that names PATH already: only `what`.
-            let text = match full.split_once(": ") {
-                Some((head, rest)) if !rest.is_empty() && prev.contains(head) => rest,
-                _ => full.as_str(),
-            };
-            lines.push(format!("  caused by: {text}"));
-        }
-        prev = full;
-    }
+    let mut lines = bodymark_api::error_lines(e);
+    lines[0] = format!("error: {}", lines[0]);
     lines
 }
 

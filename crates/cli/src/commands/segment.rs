@@ -2,10 +2,9 @@
 
 use super::Global;
 use anyhow::Context;
-use bodymark_data::catalog::{PARTS14, PARTS8};
-use bodymark_data::format::PartsFile;
+use bodymark_data::catalog::PARTS14;
 use bodymark_mesh::Mesh;
-use bodymark_segment::{Segmentation, Segmenter};
+use bodymark_segment::Segmentation;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -66,25 +65,7 @@ pub struct Args {
     pub force: bool,
 }
 
-/// Load the segmenter: a model file or the built-in one, with an optional working size and the
-/// frame refinement on or off.
-pub(crate) fn load_segmenter(
-    model: Option<&Path>,
-    working: Option<u32>,
-    refine: bool,
-) -> anyhow::Result<Segmenter> {
-    let mut seg = match model {
-        Some(p) => Segmenter::read(p)?,
-        None => Segmenter::default_model().context("the built-in segmentation model")?,
-    };
-    let mut o = seg.options().clone();
-    if let Some(n) = working {
-        o.working_vertices = n as usize;
-    }
-    o.refine_frame = refine;
-    seg.set_options(o);
-    Ok(seg)
-}
+pub(crate) use bodymark_api::segment::load_segmenter;
 
 /// Refuse to overwrite unless forced.
 pub(crate) fn check_new(path: &Path, force: bool) -> anyhow::Result<()> {
@@ -109,22 +90,14 @@ pub(crate) fn report(mesh_path: &Path, r: &Segmentation, g: &Global) {
 
 /// The frame/skeleton/confidence JSON written by `--frame`.
 pub(crate) fn frame_json(r: &Segmentation, mesh_path: &Path) -> serde_json::Value {
-    let (rot, t) = r.frame.aligning_transform();
-    let rows = [rot.row(0), rot.row(1), rot.row(2)].map(|v| v.to_array());
-    serde_json::json!({
-        "mesh": mesh_path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
-        "frame": r.frame,
-        "aligning_transform": {
-            "note": "p' = R p + t moves the body into its frame: +X = subject's left, -Y = front, +Z = up, origin at the hips",
-            "rotation_rows": rows,
-            "translation": t.to_array(),
-        },
-        "confidence": r.confidence,
-        "warnings": r.warnings,
-        "warning_messages": r.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
-        "skeleton": r.skeleton,
-        "timings": r.timings,
-    })
+    bodymark_api::segment::frame_json(r, &file_name(mesh_path))
+}
+
+/// The file name of a path, for the documents' `mesh` field.
+pub(crate) fn file_name(p: &Path) -> String {
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// Draw the parts in the body frame.
@@ -192,25 +165,11 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     }
     let r = result.expect("at least one run");
     report(&args.mesh, &r, g);
-    let (names, labels): (Vec<String>, Vec<i32>) = match args.labels {
-        LabelSet::Parts14 => (
-            PARTS14.iter().map(|s| s.to_string()).collect(),
-            r.parts14.clone(),
-        ),
-        LabelSet::Parts8 => (
-            PARTS8.iter().map(|s| s.to_string()).collect(),
-            r.parts8.clone(),
-        ),
-    };
-    let file = PartsFile {
-        mesh: args
-            .mesh
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default(),
-        parts: names,
-        labels,
-    };
+    let file = bodymark_api::segment::parts_file(
+        &r,
+        &file_name(&args.mesh),
+        args.labels == LabelSet::Parts8,
+    );
     file.write(&out, args.force)?;
     if let Some(p) = &args.frame {
         let v = frame_json(&r, &args.mesh);

@@ -1,0 +1,136 @@
+//! `detect`: choose a landmarker and build the `.landmarks.json` document of one mesh.
+
+use anyhow::{bail, Context};
+use bodymark_data::format::LandmarkFile;
+use bodymark_landmark::{Landmarker, ModelFile};
+use bodymark_mesh::{Mesh, Units};
+use std::path::{Path, PathBuf};
+
+/// The landmarker to run and a description of where it came from.
+pub struct Chosen {
+    /// The landmarker.
+    pub landmarker: Box<dyn Landmarker>,
+    /// Where it came from, recorded as `model` in the outputs.
+    pub source: String,
+    /// The model file's absolute path (`--model`), recorded in the outputs so that `eval`
+    /// can tell when it scores the model's training data.
+    pub model_file: Option<PathBuf>,
+    /// A warning for the user (a baseline chosen because no trained model is built in).
+    pub warning: Option<String>,
+}
+
+/// Pick the landmarker: `model`, else `method`'s built-in model, else the default (`phds`
+/// when built in, else the first method with a built-in model).
+///
+/// # Errors
+/// An unreadable model file, an unknown method, or a method without a built-in model.
+pub fn choose(model: Option<&Path>, method: Option<&str>) -> anyhow::Result<Chosen> {
+    if let Some(path) = model {
+        let file = ModelFile::read(path)?;
+        let landmarker = bodymark_landmark::load_model(&file)
+            .with_context(|| format!("loading the model {}", path.display()))?;
+        return Ok(Chosen {
+            source: path.display().to_string(),
+            landmarker,
+            model_file: path.canonicalize().ok(),
+            warning: None,
+        });
+    }
+    if method == Some("fit") {
+        return Ok(Chosen {
+            landmarker: Box::new(bodymark_fit::FitLandmarker::builtin()?),
+            source: "fit (the body model fitted to the scan)".to_string(),
+            model_file: None,
+            warning: None,
+        });
+    }
+    if let Some(name) = method {
+        let m = bodymark_landmark::method(name)?;
+        let Some(builtin) = m.builtin else {
+            bail!(
+                "method '{name}' has no built-in model: train one with `bodymark train --method {name} --data DIR -o model.bmm` and pass --model model.bmm"
+            );
+        };
+        return Ok(Chosen {
+            landmarker: builtin()?,
+            source: format!("{name} (built-in)"),
+            model_file: None,
+            warning: None,
+        });
+    }
+    let preferred = bodymark_landmark::METHODS
+        .iter()
+        .find(|m| m.name == "phds" && m.builtin.is_some())
+        .or_else(|| {
+            bodymark_landmark::METHODS
+                .iter()
+                .find(|m| m.builtin.is_some())
+        });
+    let Some(m) = preferred else {
+        bail!("this build has no built-in model: pass --model F (train one with `bodymark train`)");
+    };
+    let warning = (m.name.starts_with("random") || m.name.starts_with("template")).then(|| {
+        format!(
+            "no trained default model in this build; using the '{}' baseline, whose landmarks are not meaningful. Pass --model F from `bodymark train`.",
+            m.name
+        )
+    });
+    let b = m.builtin.expect("filtered on builtin");
+    Ok(Chosen {
+        landmarker: b()?,
+        source: format!("{} (built-in)", m.name),
+        model_file: None,
+        warning,
+    })
+}
+
+/// Run `chosen` on `mesh` (named `name` in the document, `label` in messages) and build its `.landmarks.json`
+/// document: only the landmarks of `only` when given, the units given or else guessed when
+/// the guess is confident, and `read_seconds` as the first stage time when the mesh was read
+/// from a file.
+///
+/// # Errors
+/// When the landmarker refuses the mesh (its message, prefixed by `label`).
+pub fn detect(
+    mesh: &Mesh,
+    name: &str,
+    label: &str,
+    chosen: &Chosen,
+    only: Option<&[&'static str]>,
+    units: Units,
+    read_seconds: Option<f64>,
+) -> anyhow::Result<LandmarkFile> {
+    let mut pred = chosen
+        .landmarker
+        .predict(mesh)
+        .with_context(|| format!("{label}: landmark detection failed"))?;
+    if let Some(only) = only {
+        pred.landmarks.retain(|d| only.contains(&d.name));
+    }
+    if let Some(s) = read_seconds {
+        pred.timings.insert(
+            0,
+            bodymark_landmark::StageTime {
+                stage: "read".into(),
+                seconds: s,
+            },
+        );
+    }
+    let (units, guessed) = crate::units::units_or_unknown(mesh, units);
+    let mut file = pred.to_landmark_file(name, units, chosen.landmarker.method());
+    if guessed {
+        file.extra
+            .insert("units_guessed".into(), serde_json::json!(true));
+    }
+    file.extra
+        .insert("model".into(), serde_json::json!(chosen.source));
+    if let Some(p) = &chosen.model_file {
+        file.extra.insert(
+            "model_file".into(),
+            serde_json::json!(p.display().to_string()),
+        );
+    }
+    file.extra
+        .insert("bodymark_version".into(), serde_json::json!(crate::VERSION));
+    Ok(file)
+}

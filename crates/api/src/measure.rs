@@ -1,0 +1,290 @@
+//! `measure`: the measurement sheet of a body, on the scan itself or on the fitted body.
+
+use anyhow::{bail, Context};
+use bodymark_data::format::{LandmarkFile, MeasurementFile, MeasurementRecord};
+use bodymark_measure::{BodyInput, InputLandmark, MeasureOptions, Sheet};
+use bodymark_mesh::{DVec3, Mesh, Units};
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+/// What the tapes go around.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum On {
+    /// The scan itself (holes are bridged by the tape, or closed for volumes).
+    #[default]
+    Scan,
+    /// The body model fitted to the scan: closed and complete.
+    Fitted,
+}
+
+/// One mesh measured.
+pub struct Measured {
+    /// The measurement document (`NAME.measurements.json`).
+    pub file: MeasurementFile,
+    /// The sheet, with the tape paths.
+    pub sheet: Sheet,
+    /// The fitted body the tapes went around ([`On::Fitted`]), else `None` (the scan).
+    pub body: Option<Mesh>,
+    /// The body frame's up direction.
+    pub up: DVec3,
+    /// The body frame's front direction.
+    pub front: DVec3,
+}
+
+/// Parts14 labels of the input vertices from labels on the working mesh (the label of the
+/// closest working-surface point's nearest corner).
+fn labels_to_input(input: &Mesh, working: &Mesh, labels: &[i32]) -> Vec<i32> {
+    use rayon::prelude::*;
+    let bvh = bodymark_mesh::bvh::Bvh::new(working);
+    input
+        .positions
+        .par_iter()
+        .map(|&x| match bvh.try_closest_point(x) {
+            Some(h) => labels[working.nearest_corner(&h.point) as usize],
+            None => -1,
+        })
+        .collect()
+}
+
+/// Measure `mesh` (named `name` in the document, `label` in messages): from the landmarks
+/// of `landmarks` (a file and its label) when given, else the built-in detector's; only the
+/// measurements of `only` when given.
+///
+/// # Errors
+/// Units that cannot be told, landmarks in other units, a mesh that cannot be segmented,
+/// detected or fitted, or an unknown measurement name.
+pub fn measure(
+    mesh: &Mesh,
+    name: &str,
+    label: &str,
+    landmarks: Option<(&LandmarkFile, &str)>,
+    units: Option<Units>,
+    only: Option<&[String]>,
+    on: On,
+) -> anyhow::Result<Measured> {
+    let t0 = Instant::now();
+    let (units, metres, guessed) = crate::units_for(mesh, label, units)?;
+    let scale = metres * 1000.0;
+    if on == On::Fitted {
+        return measure_fitted(
+            mesh, name, label, landmarks, units, guessed, scale, only, t0,
+        );
+    }
+    let mut warnings: Vec<String> = Vec::new();
+    let (lms, parts, up, front, source) = if let Some((lf, lp)) = landmarks {
+        if lf.units != Units::Unknown && lf.units != units {
+            bail!(
+                "{lp}: the landmarks are in '{}' but the mesh is measured in '{}'; pass --units {}",
+                lf.units.as_str(),
+                units.as_str(),
+                lf.units.as_str()
+            );
+        }
+        let seg = bodymark_segment::Segmenter::default_model()?
+            .segment(mesh)
+            .with_context(|| format!("segmenting {label}"))?;
+        warnings.extend(seg.warnings.iter().map(|w| w.to_string()));
+        let lms: Vec<InputLandmark> = lf
+            .landmarks
+            .iter()
+            .map(|l| InputLandmark {
+                name: l.name.clone(),
+                position: DVec3::from_array(l.position),
+                confidence: l.confidence.unwrap_or(1.0),
+            })
+            .collect();
+        (
+            lms,
+            seg.parts14,
+            seg.frame.up,
+            seg.frame.front,
+            lp.to_string(),
+        )
+    } else {
+        let phds = bodymark_landmark::phds::builtin_phds()?;
+        let (pred, seg) = phds
+            .predict_with_segmentation(mesh)
+            .with_context(|| format!("finding the landmarks of {label}"))?;
+        warnings.extend(pred.warnings.iter().cloned());
+        let parts = labels_to_input(mesh, &seg.working.mesh, &seg.working.parts14);
+        let lms: Vec<InputLandmark> = pred
+            .landmarks
+            .iter()
+            .map(|d| InputLandmark {
+                name: d.name.to_string(),
+                position: d.position,
+                confidence: d.confidence,
+            })
+            .collect();
+        (
+            lms,
+            parts,
+            seg.frame.up,
+            seg.frame.front,
+            "phds (built-in)".to_string(),
+        )
+    };
+    let t_prep = t0.elapsed().as_secs_f64();
+    let input = BodyInput {
+        mesh,
+        mm_per_unit: scale,
+        up,
+        front,
+        parts14: &parts,
+        landmarks: &lms,
+    };
+    let (sheet, t_measure) = take_sheet(&input, label, only)?;
+    warnings.extend(sheet.warnings.iter().cloned());
+    let mut extra = BTreeMap::new();
+    extra.insert("landmarks_from".into(), serde_json::json!(source));
+    extra.insert("holes_filled".into(), serde_json::json!(sheet.holes_filled));
+    extra.insert(
+        "filled_area_m2".into(),
+        serde_json::json!(sheet.filled_area_m2),
+    );
+    extra.insert(
+        "timings_s".into(),
+        serde_json::json!({"landmarks_and_segments": t_prep, "measure": t_measure}),
+    );
+    let file = sheet_file(name, units, guessed, &warnings, &sheet, extra);
+    Ok(Measured {
+        file,
+        sheet,
+        body: None,
+        up,
+        front,
+    })
+}
+
+/// The sheet of a body, and the seconds it took.
+fn take_sheet(
+    input: &BodyInput,
+    label: &str,
+    only: Option<&[String]>,
+) -> anyhow::Result<(Sheet, f64)> {
+    let t = Instant::now();
+    let opts = MeasureOptions {
+        only: only.map(|o| o.to_vec()),
+        ..Default::default()
+    };
+    let sheet =
+        bodymark_measure::measure(input, &opts).map_err(|e| anyhow::anyhow!("{label}: {e}"))?;
+    Ok((sheet, t.elapsed().as_secs_f64()))
+}
+
+/// Measure the body model fitted to the scan.
+#[allow(clippy::too_many_arguments)]
+fn measure_fitted(
+    mesh: &Mesh,
+    name: &str,
+    label: &str,
+    landmarks: Option<(&LandmarkFile, &str)>,
+    units: Units,
+    guessed: bool,
+    mm_per_unit: f64,
+    only: Option<&[String]>,
+    t0: Instant,
+) -> anyhow::Result<Measured> {
+    let opts = bodymark_fit::FitOptions::default();
+    let fitter = crate::fit::fitter()?;
+    let guide = landmarks
+        .map(|(lf, lp)| crate::fit::guide_from(lf, lp, units))
+        .transpose()?;
+    let f = bodymark_fit::fit_scan(fitter, mesh, mm_per_unit / 1000.0, guide.as_deref(), &opts)
+        .with_context(|| format!("{label}: cannot fit the body model"))?;
+    let body = f.fitted.mesh.clone();
+    let parts = fitter.fm.skin_parts14();
+    let lms: Vec<InputLandmark> = fitter
+        .fm
+        .landmarks
+        .iter()
+        .map(|l| InputLandmark {
+            name: l.name.to_string(),
+            position: body.point_at(&l.point),
+            confidence: 1.0,
+        })
+        .collect();
+    let t_prep = t0.elapsed().as_secs_f64();
+    let (up, front) = f.frame;
+    let input = BodyInput {
+        mesh: &body,
+        mm_per_unit,
+        up,
+        front,
+        parts14: &parts,
+        landmarks: &lms,
+    };
+    let (sheet, t_measure) = take_sheet(&input, label, only)?;
+    let mut warnings = f.warnings.clone();
+    warnings.extend(sheet.warnings.iter().cloned());
+    let r = &f.fitted.residuals;
+    let mut extra = BTreeMap::new();
+    extra.insert("measured_on".into(), serde_json::json!("fitted body"));
+    extra.insert(
+        "landmarks_from".into(),
+        serde_json::json!("the fitted body (bodymark fit)"),
+    );
+    extra.insert("fit_residuals".into(), serde_json::json!(r));
+    extra.insert(
+        "timings_s".into(),
+        serde_json::json!({"fit": t_prep, "measure": t_measure}),
+    );
+    let file = sheet_file(name, units, guessed, &warnings, &sheet, extra);
+    Ok(Measured {
+        file,
+        sheet,
+        body: Some(body),
+        up,
+        front,
+    })
+}
+
+/// The measurement file of a sheet: `extra` plus the units guess and the warnings.
+fn sheet_file(
+    name: &str,
+    units: Units,
+    guessed: bool,
+    warnings: &[String],
+    sheet: &Sheet,
+    mut extra: BTreeMap<String, serde_json::Value>,
+) -> MeasurementFile {
+    if guessed {
+        extra.insert("units_guessed".into(), serde_json::json!(true));
+    }
+    if !warnings.is_empty() {
+        extra.insert("warnings".into(), serde_json::json!(warnings));
+    }
+    MeasurementFile {
+        mesh: name.to_string(),
+        units,
+        bodymark_version: crate::VERSION.to_string(),
+        measurements: sheet.measurements.iter().map(record).collect(),
+        extra,
+    }
+}
+
+fn record(m: &bodymark_measure::Measurement) -> MeasurementRecord {
+    MeasurementRecord {
+        name: m.def.name.to_string(),
+        value: m.value,
+        unit: m.def.unit.to_string(),
+        definition: m.def.definition(),
+        landmarks: m.def.landmarks.iter().map(|s| s.to_string()).collect(),
+        confidence: m.confidence,
+        warnings: m.warnings.clone(),
+        path: (!m.path.is_empty()).then(|| m.path.iter().map(|p| p.to_array()).collect()),
+    }
+}
+
+/// Check measurement names against the catalog.
+///
+/// # Errors
+/// The first unknown name.
+pub fn check_names(only: &[String]) -> anyhow::Result<()> {
+    for n in only {
+        if bodymark_data::measurements::measurement(n).is_none() {
+            bail!("unknown measurement '{n}'; `bodymark methods --measurements` lists them");
+        }
+    }
+    Ok(())
+}

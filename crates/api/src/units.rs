@@ -1,0 +1,51 @@
+//! The units of a mesh: the user's, else a confident guess from the body's size.
+
+use anyhow::{bail, Context};
+use bodymark_mesh::{Mesh, Units};
+
+/// Confidence from which a units guess is used without the user's word.
+pub const CONFIDENT: f64 = 0.5;
+
+/// The units of `mesh` and metres per unit: the user's, else a confident guess (then `true`).
+/// `label` names the mesh in messages (its path, or `"the mesh"`).
+///
+/// # Errors
+/// When no units are given and the guess is not confident, or the units have no scale.
+pub fn units_for(
+    mesh: &Mesh,
+    label: &str,
+    units: Option<Units>,
+) -> anyhow::Result<(Units, f64, bool)> {
+    let (u, guessed) = match units {
+        Some(u) if u != Units::Unknown => (u, false),
+        _ => {
+            let g = bodymark_mesh::orient::guess_frame(mesh).units;
+            if g.confidence >= CONFIDENT && g.units != Units::Unknown {
+                (g.units, true)
+            } else {
+                bail!(
+                    "{label}: cannot tell the mesh's units from its size (best guess '{}', not confident); pass --units m|cm|mm|in",
+                    g.units.as_str()
+                );
+            }
+        }
+    };
+    let m = u
+        .to_metres()
+        .with_context(|| format!("units '{}' have no scale", u.as_str()))?;
+    Ok((u, m, guessed))
+}
+
+/// The units to record for `mesh`: the user's, else the guess when it is confident (then
+/// `true`), else [`Units::Unknown`] (landmarks need no scale).
+pub fn units_or_unknown(mesh: &Mesh, units: Units) -> (Units, bool) {
+    if units != Units::Unknown {
+        return (units, false);
+    }
+    let guess = bodymark_mesh::orient::guess_frame(mesh).units;
+    if guess.confidence >= CONFIDENT && guess.units != Units::Unknown {
+        (guess.units, true)
+    } else {
+        (Units::Unknown, false)
+    }
+}
