@@ -4,8 +4,8 @@
     python examples/dask_batch.py IN_DIR OUT_DIR [--scheduler ADDRESS] [--workers N]
 
 Each mesh of IN_DIR (.ply .obj .off .stl, optionally .gz) goes through ``bodymark.detect`` on
-a worker and its ``STEM.landmarks.json`` lands in OUT_DIR, written to a temporary file and
-renamed, so an output is either whole or absent. The run is resumable: outputs that exist and
+a worker (``bodymark.batch.detect_file``) and its ``STEM.landmarks.json`` lands in OUT_DIR,
+written to a temporary file and renamed, so an output is either whole or absent. The run is resumable: outputs that exist and
 parse are skipped. A worker that dies mid-scan (killed, out of memory, its machine gone) costs
 only its scan, which the scheduler gives to another worker (Dask retries a task whose worker
 died up to ``distributed.scheduler.allowed-failures`` times, 3 by default). A mesh that fails
@@ -23,61 +23,13 @@ See docs/scale-out.md for the throughput measured on the project's machine and t
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
 from pathlib import Path
 from typing import List, Optional, Tuple
 
-MESH_SUFFIXES = (".ply", ".obj", ".off", ".stl")
-
-
-def mesh_stem(name: str) -> Optional[str]:
-    """The stem of a mesh file name (``scan.ply.gz`` -> ``scan``), or None if not a mesh."""
-    low = name.lower()
-    if low.endswith(".gz"):
-        low, name = low[:-3], name[:-3]
-    for s in MESH_SUFFIXES:
-        if low.endswith(s):
-            return name[: -len(s)]
-    return None
-
-
-def list_meshes(in_dir: Path) -> List[Tuple[Path, str]]:
-    """(path, stem) of every mesh in ``in_dir``, sorted by name."""
-    out = []
-    for p in sorted(in_dir.iterdir()):
-        stem = mesh_stem(p.name)
-        if stem is not None and p.is_file() and not p.name.startswith("."):
-            out.append((p, stem))
-    return out
-
-
-def finished(out: Path) -> bool:
-    """An output that exists and is a whole landmarks document."""
-    try:
-        with open(out, encoding="utf-8") as f:
-            doc = json.load(f)
-        return isinstance(doc, dict) and isinstance(doc.get("landmarks"), list)
-    except (OSError, ValueError):
-        return False
-
-
-def detect_one(mesh: str, out: str, method: Optional[str], units: Optional[str]) -> str:
-    """Run on a worker: the landmarks of one mesh, written atomically to ``out``."""
-    import bodymark
-
-    v, f = bodymark.read_mesh(mesh)
-    doc = bodymark.detect(v, f, method=method or "phds", units=units, name=Path(mesh).name)
-    target = Path(out)
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-    with open(tmp, "w", encoding="utf-8") as fh:
-        json.dump(doc, fh, indent=2)
-        fh.write("\n")
-    os.replace(tmp, target)
-    return out
-
+from bodymark.batch import detect_file, finished, list_meshes
 
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -123,7 +75,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     written = 0
     try:
         futures = {
-            client.submit(detect_one, str(path), str(out), args.method, args.units,
+            client.submit(detect_file, str(path), str(out), args.method, args.units,
                           key=f"detect-{stem}-{time.time_ns()}", pure=False): path
             for path, stem, out in jobs
         }

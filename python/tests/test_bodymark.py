@@ -232,3 +232,26 @@ def test_the_gil_is_released_during_the_work(body):
     # a held GIL would leave the other thread no tick during the call
     assert t1 - t0 > 0.05
     assert len(during) >= 10, f"{len(during)} ticks in {t1 - t0:.2f} s"
+
+
+def test_batch_helpers(body, tmp_path):
+    from bodymark.batch import detect_file, finished, list_meshes, mesh_stem
+
+    assert mesh_stem("scan.PLY.gz") == "scan" and mesh_stem("a.b.obj") == "a.b"
+    assert mesh_stem(".ply") is None and mesh_stem("notes.txt") is None
+    d = tmp_path / "in"
+    d.mkdir()
+    for n in ("b.stl", "a.ply", ".hidden.ply", "readme.md"):
+        (d / n).write_text("x")
+    assert [s for _, s in list_meshes(d)] == ["a", "b"]
+    out = tmp_path / "a.landmarks.json"
+    with pytest.raises(bodymark.BodymarkError):
+        detect_file(d / "a.ply", out)
+    assert not out.exists() and not list(tmp_path.glob(".*.tmp"))
+    assert not finished(out)
+    detect_file(body, out)
+    assert finished(out)
+    v, f = bodymark.read_mesh(body)
+    assert_same(json.loads(out.read_text()), bodymark.detect(v, f, name=body.name))
+    out.write_text(out.read_text()[:100])
+    assert not finished(out)
