@@ -3,9 +3,6 @@
 use anyhow::{bail, Context};
 use bodymark_mesh::{Mesh, Units};
 
-/// Confidence from which a units guess is used without the user's word.
-pub const CONFIDENT: f64 = 0.5;
-
 /// The units of `mesh` and metres per unit: the user's, else a confident guess (then `true`).
 /// `label` names the mesh in messages (its path, or `"the mesh"`).
 ///
@@ -18,17 +15,13 @@ pub fn units_for(
 ) -> anyhow::Result<(Units, f64, bool)> {
     let (u, guessed) = match units {
         Some(u) if u != Units::Unknown => (u, false),
-        _ => {
-            let g = bodymark_mesh::orient::guess_frame(mesh).units;
-            if g.confidence >= CONFIDENT && g.units != Units::Unknown {
-                (g.units, true)
-            } else {
-                bail!(
-                    "{label}: cannot tell the mesh's units from its size (best guess '{}', not confident); pass --units m|cm|mm|in",
-                    g.units.as_str()
-                );
-            }
-        }
+        _ => match bodymark_mesh::orient::confident_units(mesh) {
+            Ok(u) => (u, true),
+            Err(best) => bail!(
+                "{label}: cannot tell the mesh's units from its size (best guess '{}', not confident); pass --units m|cm|mm|in",
+                best.as_str()
+            ),
+        },
     };
     let m = u
         .to_metres()
@@ -42,10 +35,8 @@ pub fn units_or_unknown(mesh: &Mesh, units: Units) -> (Units, bool) {
     if units != Units::Unknown {
         return (units, false);
     }
-    let guess = bodymark_mesh::orient::guess_frame(mesh).units;
-    if guess.confidence >= CONFIDENT && guess.units != Units::Unknown {
-        (guess.units, true)
-    } else {
-        (Units::Unknown, false)
+    match bodymark_mesh::orient::confident_units(mesh) {
+        Ok(u) => (u, true),
+        Err(_) => (Units::Unknown, false),
     }
 }

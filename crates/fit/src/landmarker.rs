@@ -5,7 +5,7 @@ use crate::fitter::{project_landmarks, FitInput, FitOptions, Fitted, Fitter, Gui
 use crate::kinematics::FitModel;
 use crate::{Error, Result};
 use bodymark_landmark::{Detection, Landmarker, ModelFile, Prediction, StageTime};
-use bodymark_mesh::{DVec3, Mesh, Units};
+use bodymark_mesh::{DVec3, Mesh};
 use bodymark_synth::{AssetPaths, BodyModel};
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -266,12 +266,11 @@ impl FitLandmarker {
 }
 
 fn units_of(mesh: &Mesh) -> bodymark_landmark::Result<f64> {
-    let g = bodymark_mesh::orient::guess_frame(mesh).units;
-    match g.units.to_metres() {
-        Some(m) if g.confidence >= 0.5 && g.units != Units::Unknown => Ok(m),
-        _ => Err(bodymark_landmark::Error::Input(format!(
+    match bodymark_mesh::orient::confident_units(mesh).map(|u| (u, u.to_metres())) {
+        Ok((_, Some(m))) => Ok(m),
+        Ok((u, None)) | Err(u) => Err(bodymark_landmark::Error::Input(format!(
             "cannot tell the mesh's units from its size (best guess '{}'); the fit needs them",
-            g.units.as_str()
+            u.as_str()
         ))),
     }
 }

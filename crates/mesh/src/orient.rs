@@ -464,6 +464,21 @@ pub fn guess_units(mesh: &Mesh, up: DVec3) -> UnitsGuess {
     }
 }
 
+/// Confidence from which a units guess is used without the user's word (`detect`, `measure`,
+/// `fit`; `info` shows the guess and its confidence).
+pub const CONFIDENT_UNITS: f64 = 0.5;
+
+/// The units of `mesh` guessed from the body's size when the guess is confident (at least
+/// [`CONFIDENT_UNITS`] and not unknown); else `Err` with the best guess, for the message.
+pub fn confident_units(mesh: &Mesh) -> Result<Units, Units> {
+    let g = guess_frame(mesh).units;
+    if g.confidence >= CONFIDENT_UNITS && g.units != Units::Unknown {
+        Ok(g.units)
+    } else {
+        Err(g.units)
+    }
+}
+
 /// Up, front, left and units together.
 pub fn guess_frame(mesh: &Mesh) -> BodyFrameGuess {
     let up = guess_up(mesh);

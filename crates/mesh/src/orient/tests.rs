@@ -136,6 +136,21 @@ fn units_from_stature() {
 }
 
 #[test]
+fn confident_units_only_from_a_confident_guess() {
+    let mut body = stick_body();
+    body.scale(1000.0);
+    assert_eq!(confident_units(&body), Ok(Units::Millimetres));
+    body.scale(1e-8);
+    assert_eq!(confident_units(&body), Err(Units::Unknown));
+    let tri = Mesh::new(
+        vec![DVec3::ZERO, DVec3::X * 0.3, DVec3::Z * 1.7],
+        vec![[0, 1, 2]],
+    )
+    .unwrap();
+    assert!(confident_units(&tri).is_err());
+}
+
+#[test]
 fn non_bodies_get_low_confidence_and_no_panic() {
     let sphere = shapes::icosphere(1.0, 3);
     let up = guess_up(&sphere);
