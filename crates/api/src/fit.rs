@@ -1,6 +1,6 @@
 //! `fit`: the body model fitted to a scan, and the parameters document `fit --params` writes.
 
-use anyhow::{bail, Context};
+use anyhow::Context;
 use bodymark_data::format::LandmarkFile;
 use bodymark_fit::{FitModel, FitOptions, Fitter, GuideLandmark, ScanFit};
 use bodymark_mesh::{DVec3, Mesh, Units};
@@ -16,14 +16,7 @@ pub fn guide_from(
     label: &str,
     units: Units,
 ) -> anyhow::Result<Vec<GuideLandmark>> {
-    if lf.units != Units::Unknown && lf.units != units {
-        bail!(
-            "{label}: the landmarks are in '{}' but the mesh is in '{}'; pass --units {}",
-            lf.units.as_str(),
-            units.as_str(),
-            lf.units.as_str()
-        );
-    }
+    crate::units::check_landmark_units(lf, label, units)?;
     Ok(lf
         .landmarks
         .iter()

@@ -72,14 +72,7 @@ pub fn measure(
     }
     let mut warnings: Vec<String> = Vec::new();
     let (lms, parts, up, front, source) = if let Some((lf, lp)) = landmarks {
-        if lf.units != Units::Unknown && lf.units != units {
-            bail!(
-                "{lp}: the landmarks are in '{}' but the mesh is measured in '{}'; pass --units {}",
-                lf.units.as_str(),
-                units.as_str(),
-                lf.units.as_str()
-            );
-        }
+        crate::units::check_landmark_units(lf, lp, units)?;
         let seg = bodymark_segment::Segmenter::default_model()?
             .segment(mesh)
             .with_context(|| format!("segmenting {label}"))?;

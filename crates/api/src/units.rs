@@ -1,6 +1,7 @@
 //! The units of a mesh: the user's, else a confident guess from the body's size.
 
 use anyhow::{bail, Context};
+use bodymark_data::format::LandmarkFile;
 use bodymark_mesh::{Mesh, Units};
 
 /// The units of `mesh` and metres per unit: the user's, else a confident guess (then `true`).
@@ -39,4 +40,21 @@ pub fn units_or_unknown(mesh: &Mesh, units: Units) -> (Units, bool) {
         Ok(u) => (u, true),
         Err(_) => (Units::Unknown, false),
     }
+}
+
+/// Check that a landmark file (named `label` in messages) is in the mesh's `units` (or in
+/// unknown units).
+///
+/// # Errors
+/// When the file's units differ from the mesh's.
+pub fn check_landmark_units(lf: &LandmarkFile, label: &str, units: Units) -> anyhow::Result<()> {
+    if lf.units != Units::Unknown && lf.units != units {
+        bail!(
+            "{label}: the landmarks are in '{}' but the mesh is in '{}'; pass --units {}",
+            lf.units.as_str(),
+            units.as_str(),
+            lf.units.as_str()
+        );
+    }
+    Ok(())
 }
