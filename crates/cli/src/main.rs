@@ -64,6 +64,8 @@ enum Command {
     Bench(commands::bench::Args),
     /// List the landmarking methods, landmark sets and landmarks.
     Methods(commands::methods::Args),
+    /// An interactive 3D viewer and landmark editor in one offline HTML page (or pages for a dataset).
+    View(commands::view::Args),
 }
 
 fn main() {
@@ -90,6 +92,7 @@ fn main() {
         Command::Canonical(a) => commands::canonical::run(a, g),
         Command::Bench(a) => commands::bench::run(a, g),
         Command::Methods(a) => commands::methods::run(a, g),
+        Command::View(a) => commands::view::run(a, g),
     };
     let result = result.and_then(|()| Ok(commands::output::stdout_flush()?));
     if let Err(e) = result {

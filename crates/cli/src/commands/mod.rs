@@ -22,6 +22,7 @@ pub mod render;
 pub mod segment;
 pub mod synth;
 pub mod train;
+pub mod view;
 
 /// Options every command takes.
 #[derive(clap::Args, Debug, Clone)]
