@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The Python package's tests (python/tests, pytest): `pip install .` into a fresh virtualenv,
-# then the package against the CLI on the same meshes and the Dask example on a local cluster.
+# then the package against the CLI on the same meshes, the Dask example on a local cluster,
+# and the `bodymark view` pages in headless Chromium (selenium; skipped when Debian's chromium
+# and chromium-driver are missing, unless BODYMARK_REQUIRE_BROWSER is set, as in CI).
 # Run after scripts/test.sh, whose build it reuses: the extension is built in cargo's dev
 # profile here (MATURIN_PEP517_ARGS) so that CI does not build the whole workspace a second
 # time in release; a plain `pip install .` builds the release profile.

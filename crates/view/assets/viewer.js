@@ -83,7 +83,7 @@ window.bodymarkViewer = { ready: false };
 
   // ---- camera control: orbit (drag), pan (right drag or shift), zoom (wheel) -------------
   const target = center.clone();
-  let distance = height * 2.3;
+  let distance = height * 2.1;
   function place(dir) {
     camera.position.copy(target).addScaledVector(dir.clone().normalize(), distance);
     camera.lookAt(target);
@@ -97,7 +97,7 @@ window.bodymarkViewer = { ready: false };
   };
   function setView(name) {
     target.copy(center);
-    distance = height * 2.3;
+    distance = height * 2.1;
     place(views[name]());
   }
   for (const b of document.querySelectorAll("[data-view]")) {
