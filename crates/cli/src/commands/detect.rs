@@ -301,19 +301,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     let out = match &args.output {
         Some(o) => o.clone(),
         None => {
-            let name = args
-                .input
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            // `scan.ply.gz` → `scan`
-            let stem = bodymark_data::dataset::mesh_stem(&name)
-                .map(|(s, _)| s)
-                .unwrap_or_else(|| {
-                    name.rsplit_once('.')
-                        .map(|(s, _)| s.to_string())
-                        .unwrap_or(name.clone())
-                });
+            let stem = output::mesh_file_stem(&args.input);
             args.input
                 .with_file_name(format!("{stem}.{}", format.suffix()))
         }

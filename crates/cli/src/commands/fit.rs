@@ -151,13 +151,7 @@ fn render(f: &FitOne, title: &str, out: &Path, size: u32, force: bool) -> anyhow
 }
 
 fn fitted_path(input: &Path) -> PathBuf {
-    let name = input
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let stem = bodymark_data::dataset::mesh_stem(&name)
-        .map(|s| s.0)
-        .unwrap_or(name);
+    let stem = super::output::mesh_file_stem(input);
     input.with_file_name(format!("{stem}.fitted.ply"))
 }
 

@@ -183,6 +183,22 @@ pub fn exit_code(e: &anyhow::Error) -> i32 {
     e.chain().find_map(classify).unwrap_or(2)
 }
 
+/// The stem of a mesh file for the outputs named after it: `scan.ply.gz` → `scan`, another
+/// file `a.b` → `a`.
+pub fn mesh_file_stem(path: &std::path::Path) -> String {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    bodymark_data::dataset::mesh_stem(&name)
+        .map(|(s, _)| s)
+        .unwrap_or_else(|| {
+            name.rsplit_once('.')
+                .map(|(s, _)| s.to_string())
+                .unwrap_or(name.clone())
+        })
+}
+
 /// The lines `main` prints for an error (see [`bodymark_api::error_lines`]), the first
 /// prefixed by `error: `.
 pub fn error_lines(e: &anyhow::Error) -> Vec<String> {
