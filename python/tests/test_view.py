@@ -195,6 +195,10 @@ def test_a_dragged_landmark_is_saved_on_the_surface(browser, page, cli, tmp_path
     report = json.loads((rep / "report.json").read_text())
     errs = {lm["name"]: lm for lm in report["models"][0]["per_sample"][0]["landmarks"]}
     assert errs[name]["error"]["euclidean"] > 0.01 and errs["head_top"]["error"]["euclidean"] == 0
+    # and `bodymark train` takes it as it is
+    model = tmp_path / "m.bmm"
+    run(cli, "train", "--method", "template-nn", "--data", str(data), "-o", str(model), "-q")
+    assert model.stat().st_size > 1000
 
 
 def test_add_and_delete(browser, page):
