@@ -42,6 +42,7 @@ __all__ = [
     "methods",
     "read_mesh",
     "segment",
+    "view",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -264,6 +265,69 @@ def fit(
         vb, fb, name, units=units, landmarks_json=lj, landmarks_path=lp, offsets=offsets
     )
     return _vertices(bv), _faces(bf), json.loads(params)
+
+
+def _doc(x: Any, what: str) -> Optional[str]:
+    """A document (dict) or a path to one, as JSON text."""
+    if x is None:
+        return None
+    if isinstance(x, dict):
+        return json.dumps(_plain(x))
+    if isinstance(x, (str, os.PathLike)):
+        with open(x, encoding="utf-8") as f:
+            return f.read()
+    raise ValueError(f"{what} must be a document (dict) or a path; got {type(x).__name__}")
+
+
+def _plain(x: Any) -> Any:
+    """numpy arrays (segment()'s labels) as lists, for JSON."""
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    return x
+
+
+def view(
+    vertices: Any,
+    faces: Any,
+    landmarks: Any = None,
+    truth: Any = None,
+    parts: Any = None,
+    measurements: Any = None,
+    units: Optional[str] = None,
+    display_faces: int = 400_000,
+    name: str = "mesh",
+    path: Optional[PathLike] = None,
+) -> str:
+    """The interactive viewer and landmark editor page of a mesh: ``bodymark view``.
+
+    ``landmarks``, ``truth``, ``parts`` and ``measurements`` are documents as :func:`detect`,
+    :func:`segment` and :func:`measure` return them, or paths to such files. Returns the page,
+    one self-contained HTML document that works offline; with ``path``, also writes it there
+    (never over an existing file). In Jupyter::
+
+        import html
+        from IPython.display import HTML
+        HTML(f'<iframe srcdoc="{html.escape(bodymark.view(v, f, doc))}" width=900 height=700>'
+             '</iframe>')
+    """
+    vb, fb, _ = _arrays(vertices, faces)
+    page = _bodymark.view(
+        vb,
+        fb,
+        name,
+        landmarks=_doc(landmarks, "landmarks"),
+        truth=_doc(truth, "truth"),
+        parts=_doc(parts, "parts"),
+        measurements=_doc(measurements, "measurements"),
+        units=units,
+        display_faces=int(display_faces),
+    )
+    if path is not None:
+        with open(path, "x", encoding="utf-8") as f:
+            f.write(page)
+    return page
 
 
 def methods() -> List[Dict[str, str]]:

@@ -53,5 +53,16 @@ def fit(
     landmarks_path: Optional[str] = None,
     offsets: bool = True,
 ) -> Tuple[bytes, bytes, str]: ...
+def view(
+    vertices: bytes,
+    faces: bytes,
+    name: str,
+    landmarks: Optional[str] = None,
+    truth: Optional[str] = None,
+    parts: Optional[str] = None,
+    measurements: Optional[str] = None,
+    units: Optional[str] = None,
+    display_faces: int = 400000,
+) -> str: ...
 def methods() -> str: ...
 def catalog() -> str: ...

@@ -279,3 +279,33 @@ def test_a_dataset_index_sorts_worst_first(browser, cli, bodies, tmp_path):
     wait_ready(browser, time.perf_counter())
     assert browser.current_url.endswith(f"/{worst}.html")
     assert browser.find_elements(By.CSS_SELECTOR, ".bm-truth")
+
+
+def test_the_python_view_is_the_cli_page(browser, cli, bodies, tmp_path):
+    body = bodies / "000001.ply"
+    v, f = bodymark.read_mesh(body)
+    doc = bodymark.detect(v, f, name=body.name)
+    parts = bodymark.segment(v, f, name=body.name)
+    out = tmp_path / "py.html"
+    page = bodymark.view(v, f, landmarks=doc, parts=parts, name=body.name, path=out)
+    assert out.read_text(encoding="utf-8") == page
+    with pytest.raises(FileExistsError):
+        bodymark.view(v, f, name=body.name, path=out)
+    lm = tmp_path / "l.json"
+    lm.write_text(json.dumps(doc))
+    pp = tmp_path / "p.parts.json"
+    run(cli, "segment", str(body), "-o", str(pp), "-q")
+    cli_page = tmp_path / "cli.html"
+    run(cli, "view", str(body), "--landmarks", str(lm), "--parts", str(pp), "-o", str(cli_page), "-q")
+    # the same page: the same data (the body frame to 1e-9, see test_fit_agrees_with_the_cli)
+    def data_of(html):
+        a = html.index('id="bm-data">') + len('id="bm-data">')
+        return json.loads(html[a:html.index("</script>", a)])
+    from test_bodymark import assert_same
+    assert_same(data_of(cli_page.read_text(encoding="utf-8")), data_of(page))
+    strip = lambda h: h[: h.index('id="bm-data">')] + h[h.index("</script>", h.index('id="bm-data">')):]  # noqa: E731
+    assert strip(cli_page.read_text(encoding="utf-8")) == strip(page)
+    open_page(browser, out)
+    assert len(browser.find_elements(By.CSS_SELECTOR, ".bm-lm")) == len(doc["landmarks"])
+    with pytest.raises(ValueError, match="landmarks"):
+        bodymark.view(v, f, landmarks=42)

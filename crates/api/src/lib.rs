@@ -12,6 +12,7 @@ pub mod fit;
 pub mod measure;
 pub mod segment;
 pub mod units;
+pub mod view;
 
 pub use detect::{choose, detect, Chosen};
 pub use units::units_for;

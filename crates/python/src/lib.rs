@@ -287,6 +287,45 @@ fn fit<'py>(
     ))
 }
 
+/// A document of type `T` from its JSON text (`what` names it in messages).
+fn doc_of<T: serde::de::DeserializeOwned>(json: Option<&str>, what: &str) -> PyResult<Option<T>> {
+    json.map(|t| {
+        serde_json::from_str(t)
+            .map_err(|e| PyValueError::new_err(format!("{what}: not a {what} document: {e}")))
+    })
+    .transpose()
+}
+
+/// The viewer page of a mesh (`bodymark view`): one self-contained HTML document.
+#[pyfunction]
+#[pyo3(signature = (vertices, faces, name, landmarks=None, truth=None, parts=None, measurements=None, units=None, display_faces=400_000))]
+#[allow(clippy::too_many_arguments)]
+fn view(
+    py: Python<'_>,
+    vertices: &[u8],
+    faces: &[u8],
+    name: &str,
+    landmarks: Option<&str>,
+    truth: Option<&str>,
+    parts: Option<&str>,
+    measurements: Option<&str>,
+    units: Option<&str>,
+    display_faces: usize,
+) -> PyResult<String> {
+    let mesh = mesh_from(vertices, faces)?;
+    let units = units_of(units)?;
+    let side = bodymark_api::view::Sidecars {
+        landmarks: doc_of(landmarks, "landmarks")?,
+        truth: doc_of(truth, "truth")?,
+        parts: doc_of(parts, "parts")?,
+        measurements: doc_of(measurements, "measurements")?,
+    };
+    let stem = name.split('.').next().unwrap_or(name).to_string();
+    let opts = bodymark_api::view::ViewOptions { display_faces };
+    py.detach(|| bodymark_api::view::page(&mesh, name, &stem, name, &side, units, &opts))
+        .map_err(err)
+}
+
 /// The landmark methods: JSON text of a list of `{name, summary, kind}`.
 #[pyfunction]
 fn methods() -> PyResult<String> {
@@ -322,6 +361,7 @@ fn _bodymark(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(measure, m)?)?;
     m.add_function(wrap_pyfunction!(fit, m)?)?;
     m.add_function(wrap_pyfunction!(methods, m)?)?;
+    m.add_function(wrap_pyfunction!(view, m)?)?;
     m.add_function(wrap_pyfunction!(catalog, m)?)?;
     Ok(())
 }

@@ -4,7 +4,7 @@ use super::Global;
 use anyhow::{bail, Context};
 use bodymark_data::format::{self, LandmarkFile, MeasurementFile, PartsFile};
 use bodymark_mesh::{Mesh, Units};
-use bodymark_view::{IndexEntry, ViewInput, ViewOptions};
+use bodymark_view::{IndexEntry, ViewOptions};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `bodymark view`.
@@ -80,19 +80,7 @@ fn stem_of(p: &Path) -> String {
         })
 }
 
-/// The body frame from the segmentation, else `None` (the page guesses it).
-fn frame_of(mesh: &Mesh) -> Option<(bodymark_mesh::DVec3, bodymark_mesh::DVec3)> {
-    let seg = bodymark_segment::Segmenter::default_model().ok()?;
-    seg.segment(mesh).ok().map(|r| (r.frame.up, r.frame.front))
-}
-
-/// Inputs of one page.
-struct Sidecars {
-    landmarks: Option<LandmarkFile>,
-    truth: Option<LandmarkFile>,
-    parts: Option<PartsFile>,
-    measurements: Option<MeasurementFile>,
-}
+use bodymark_api::view::Sidecars;
 
 fn write_page(
     mesh_path: &Path,
@@ -103,32 +91,15 @@ fn write_page(
     force: bool,
 ) -> anyhow::Result<Mesh> {
     let mesh = bodymark_mesh::io::read(mesh_path)?;
-    if let Some(p) = &side.parts {
-        if p.labels.len() != mesh.vertex_count() {
-            bail!(
-                "the parts have {} labels but {} has {} vertices",
-                p.labels.len(),
-                mesh_path.display(),
-                mesh.vertex_count()
-            );
-        }
-    }
-    let units = units
-        .or_else(|| side.landmarks.as_ref().map(|l| l.units))
-        .filter(|u| *u != Units::Unknown)
-        .unwrap_or_else(|| bodymark_api::units::units_or_unknown(&mesh, Units::Unknown).0);
-    let input = ViewInput {
-        name: file_name(mesh_path),
-        stem: stem_of(mesh_path),
+    let html = bodymark_api::view::page(
+        &mesh,
+        &file_name(mesh_path),
+        &stem_of(mesh_path),
+        &mesh_path.display().to_string(),
+        side,
         units,
-        landmarks: side.landmarks.as_ref(),
-        truth: side.truth.as_ref(),
-        parts: side.parts.as_ref(),
-        measurements: side.measurements.as_ref(),
-        frame: frame_of(&mesh),
-    };
-    let html = bodymark_view::page(&mesh, &input, opts)
-        .with_context(|| format!("cannot make the page of {}", mesh_path.display()))?;
+        opts,
+    )?;
     format::write_bytes(out, html.as_bytes(), force)?;
     Ok(mesh)
 }
