@@ -181,10 +181,11 @@ def test_measure_equals_the_cli(cli, body, tmp_path):
 
 
 def test_fit_agrees_with_the_cli(cli, body, tmp_path):
-    """The fit is the CLI's to within a millimetre, not to 1e-9: faer's SIMD kernels sum in
-    an order that depends on where the allocator put the arrays, so the last bits of the
-    body frame differ between two processes with different heaps (1e-17 here), and the
-    iterative non-linear fit carries that to 0.1-0.3 mm. Within one process it is exact."""
+    """The fit is the CLI's to within a millimetre, not to 1e-9: the segmenter's refined body
+    frame comes out of the `bodymark` binary and out of this extension (or any other binary
+    linking bodymark-segment) one unit in the last place apart (1e-17; the unrefined frame
+    is identical; not the thread count, not heap placement), and the iterative non-linear fit
+    carries that to 0.1-0.3 mm. Within one process the fit is exact."""
     out = tmp_path / "fitted.off"
     params = tmp_path / "fit.json"
     run(cli, "fit", str(body), "-o", str(out), "--params", str(params), "--no-offsets", "-q")
