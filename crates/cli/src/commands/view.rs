@@ -70,14 +70,7 @@ fn file_name(p: &Path) -> String {
 }
 
 fn stem_of(p: &Path) -> String {
-    let name = file_name(p);
-    bodymark_data::dataset::mesh_stem(&name)
-        .map(|(s, _)| s)
-        .unwrap_or_else(|| {
-            name.rsplit_once('.')
-                .map(|(s, _)| s.to_string())
-                .unwrap_or(name)
-        })
+    super::output::mesh_file_stem(p)
 }
 
 use bodymark_api::view::Sidecars;
