@@ -12,7 +12,9 @@ on the same mesh are the same::
         print(lm["name"], lm["position"], lm["confidence"])
 
 Vertices are an ``(n, 3)`` float64 or float32 array in any units, orientation and pose; faces an
-``(m, 3)`` int32, int64 or uint32 array of vertex indices. Wrong shapes or dtypes raise
+``(m, 3)`` int32, int64 or uint32 array of vertex indices. A mesh object with ``.vertices`` and
+``.faces`` (trimesh) or ``.triangles`` (Open3D) may be passed alone instead:
+``bodymark.detect(trimesh.load("scan.ply"))``. Wrong shapes or dtypes raise
 ``ValueError``; a mesh a command cannot process raises :class:`BodymarkError` with the CLI's
 message. The work runs with the GIL released, on all cores (set ``RAYON_NUM_THREADS`` before
 the first call to use fewer, e.g. one per Dask worker thread).
@@ -52,8 +54,23 @@ _FLOAT_DTYPES = (np.dtype(np.float64), np.dtype(np.float32))
 _INT_DTYPES = (np.dtype(np.int32), np.dtype(np.int64), np.dtype(np.uint32))
 
 
+def _unpack(vertices: Any, faces: Any) -> Tuple[Any, Any]:
+    """(vertices, faces), also from a mesh object: trimesh's (``.vertices``, ``.faces``) or
+    Open3D's (``.vertices``, ``.triangles``)."""
+    if faces is not None:
+        return vertices, faces
+    for attr in ("faces", "triangles"):
+        if hasattr(vertices, "vertices") and hasattr(vertices, attr):
+            return np.asarray(vertices.vertices), np.asarray(getattr(vertices, attr))
+    raise ValueError(
+        "faces are missing: pass (vertices, faces) arrays, or a mesh object with .vertices and "
+        f".faces (trimesh) or .triangles (Open3D); got {type(vertices).__name__}"
+    )
+
+
 def _arrays(vertices: Any, faces: Any) -> Tuple[bytes, bytes, int]:
     """Check shapes and dtypes; the little-endian bytes the native module takes."""
+    vertices, faces = _unpack(vertices, faces)
     v = np.asarray(vertices)
     f = np.asarray(faces)
     if v.ndim != 2 or v.shape[1] != 3:
@@ -106,7 +123,7 @@ def read_mesh(path: PathLike) -> Tuple[np.ndarray, np.ndarray]:
 
 def detect(
     vertices: Any,
-    faces: Any,
+    faces: Any = None,
     method: Optional[str] = "phds",
     units: Optional[str] = None,
     model: Optional[PathLike] = None,
@@ -149,7 +166,7 @@ def detect(
 
 def segment(
     vertices: Any,
-    faces: Any,
+    faces: Any = None,
     labels: str = "parts14",
     model: Optional[PathLike] = None,
     refine: bool = True,
@@ -186,7 +203,7 @@ def segment(
 
 def align(
     vertices: Any,
-    faces: Any,
+    faces: Any = None,
     model: Optional[PathLike] = None,
     refine: bool = True,
     name: str = "mesh",
@@ -205,7 +222,7 @@ def align(
 
 def measure(
     vertices: Any,
-    faces: Any,
+    faces: Any = None,
     units: Optional[str] = None,
     landmarks: Landmarks = None,
     only: Optional[Sequence[str]] = None,
@@ -246,7 +263,7 @@ def measure(
 
 def fit(
     vertices: Any,
-    faces: Any,
+    faces: Any = None,
     units: Optional[str] = None,
     landmarks: Landmarks = None,
     offsets: bool = True,
@@ -290,7 +307,7 @@ def _plain(x: Any) -> Any:
 
 def view(
     vertices: Any,
-    faces: Any,
+    faces: Any = None,
     landmarks: Any = None,
     truth: Any = None,
     parts: Any = None,

@@ -84,6 +84,22 @@ def test_detect_takes_every_accepted_dtype(body):
         assert_same(bodymark.detect(vv, ff), ref)
 
 
+def test_mesh_objects_of_trimesh_and_open3d_shape(body):
+    v, f = bodymark.read_mesh(body)
+
+    class Trimeshish:  # trimesh.Trimesh: .vertices, .faces
+        vertices, faces = v, f
+
+    class Open3dish:  # open3d TriangleMesh: .vertices, .triangles (array-likes)
+        vertices, triangles = v.tolist(), f.tolist()
+
+    want = bodymark.detect(v, f)
+    assert_same(bodymark.detect(Trimeshish()), want)
+    assert_same(bodymark.detect(Open3dish()), want)
+    with pytest.raises(ValueError, match="faces are missing"):
+        bodymark.detect(v)
+
+
 @pytest.mark.parametrize(
     "v, f, what",
     [

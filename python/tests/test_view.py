@@ -27,6 +27,7 @@ if not (Path(CHROMIUM).exists() and Path(CHROMEDRIVER).exists()):
 from selenium.webdriver.chrome.service import Service  # noqa: E402
 from selenium.webdriver.common.action_chains import ActionChains  # noqa: E402
 from selenium.webdriver.common.by import By  # noqa: E402
+from selenium.webdriver.common.keys import Keys  # noqa: E402
 
 
 @pytest.fixture()
@@ -207,6 +208,8 @@ def test_add_and_delete(browser, page):
     canvas = browser.find_element(By.CSS_SELECTOR, "#bm-view canvas")
     names = lambda: [lm["name"] for lm in browser.execute_script("return bodymarkViewer.landmarks()")]  # noqa: E731
     # select a landmark by clicking it, then delete it
+    before_delete = next(lm for lm in browser.execute_script("return bodymarkViewer.landmarks()")
+                         if lm["name"] == "chin")
     s = browser.execute_script("return bodymarkViewer.screenOf('chin')")
     r = canvas.rect
     ActionChains(browser).move_to_element_with_offset(
@@ -223,6 +226,15 @@ def test_add_and_delete(browser, page):
     added = next(lm for lm in browser.execute_script("return bodymarkViewer.landmarks()")
                  if lm["name"] == "chin")
     assert added["edited"] and added["vertex"] is not None
+    # undo takes back the addition, then the deletion
+    browser.find_element(By.ID, "bm-undo").click()
+    assert "chin" not in names()
+    ActionChains(browser).key_down(Keys.CONTROL).send_keys("z").key_up(Keys.CONTROL).perform()
+    assert "chin" in names()
+    back = next(lm for lm in browser.execute_script("return bodymarkViewer.landmarks()")
+                if lm["name"] == "chin")
+    assert back["edited"] is False and back["position"] == before_delete["position"]
+    assert browser.find_element(By.ID, "bm-undo").get_attribute("disabled")
 
 
 def test_a_100k_vertex_scan_opens_and_a_decimated_one_keeps_every_landmark(browser, cli, tmp_path):

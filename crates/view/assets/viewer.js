@@ -369,8 +369,37 @@ window.bodymarkViewer = { ready: false };
     addButton.classList.toggle("bm-active", !!placing);
     status.textContent = placing ? `click the surface where ${placing} goes` : "";
   });
+  // ---- undo: a snapshot of the landmarks before each edit --------------------------------
+  const history = [];
+  const undoButton = document.getElementById("bm-undo");
+  function snapshot() {
+    history.push({
+      lms: lms.map((l) => ({ name: l.name, position: l.position.slice(), vertex: l.vertex,
+        confidence: l.confidence, edited: l.edited })),
+      deleted: deleted.slice(),
+    });
+    undoButton.disabled = false;
+  }
+  function undo() {
+    const h = history.pop();
+    undoButton.disabled = !history.length;
+    if (!h) return;
+    select(null);
+    for (const l of lms) { markers.remove(l.marker); l.label.remove(); }
+    lms.length = 0;
+    for (const r of h.lms) { lms.push(r); addMarker(r); }
+    deleted.length = 0;
+    deleted.push(...h.deleted);
+    refreshTruth();
+    refreshSummary();
+    refreshAddList();
+    status.textContent = "undone";
+    changed();
+  }
+  undoButton.addEventListener("click", undo);
   function deleteSelected() {
     if (!selected) return;
+    snapshot();
     const l = selected;
     select(null);
     markers.remove(l.marker);
@@ -386,6 +415,7 @@ window.bodymarkViewer = { ready: false };
   document.getElementById("bm-delete").addEventListener("click", deleteSelected);
   window.addEventListener("keydown", (e) => {
     if (e.key === "Delete" || e.key === "Backspace") deleteSelected();
+    if ((e.ctrlKey || e.metaKey) && e.key.toLowerCase() === "z") { e.preventDefault(); undo(); }
     if (e.key >= "1" && e.key <= "4") setView(["front", "left", "back", "top"][+e.key - 1]);
   });
 
@@ -397,6 +427,7 @@ window.bodymarkViewer = { ready: false };
     if (placing && ev.button === 0) {
       const s = surfaceAt(ev);
       if (s) {
+        snapshot();
         const l = { name: placing, position: s.position, vertex: s.vertex, edited: true };
         lms.push(l);
         addMarker(l);
@@ -428,7 +459,11 @@ window.bodymarkViewer = { ready: false };
     }
     if (drag.kind === "landmark") {
       const s = surfaceAt(ev);
-      if (s) { moveTo(drag.lm, s); drag.moved = true; }
+      if (s) {
+        if (!drag.moved) snapshot();
+        moveTo(drag.lm, s);
+        drag.moved = true;
+      }
       return;
     }
     const dx = ev.clientX - drag.x, dy = ev.clientY - drag.y;
@@ -516,6 +551,7 @@ window.bodymarkViewer = { ready: false };
     screenOf: (name) => { const l = lms.find((x) => x.name === name); return l ? project(l.marker.position) : null; },
     document: document_,
     setView,
+    undo,
   });
 })().catch((e) => {
   const s = document.getElementById("bm-status");
