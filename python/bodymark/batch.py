@@ -10,30 +10,25 @@ import os
 from pathlib import Path
 from typing import List, Optional, Tuple, Union
 
-MESH_SUFFIXES = (".ply", ".obj", ".off", ".stl")
-
 PathLike = Union[str, "os.PathLike[str]"]
 
 
 def mesh_stem(name: str) -> Optional[str]:
-    """The stem of a mesh file name (``scan.ply.gz`` -> ``scan``), or None if not a mesh."""
-    low = name.lower()
-    if low.endswith(".gz"):
-        low, name = low[:-3], name[:-3]
-    for s in MESH_SUFFIXES:
-        if low.endswith(s) and len(name) > len(s):
-            return name[: -len(s)]
-    return None
+    """The stem of a mesh file name (``scan.ply.gz`` -> ``scan``), or None if not a mesh; the
+    CLI's rule."""
+    from . import _bodymark
+
+    return _bodymark.mesh_stem(name)
 
 
 def list_meshes(in_dir: PathLike) -> List[Tuple[Path, str]]:
-    """``(path, stem)`` of every mesh file in ``in_dir`` (not hidden), sorted by name."""
-    out = []
-    for p in sorted(Path(in_dir).iterdir()):
-        stem = mesh_stem(p.name)
-        if stem is not None and p.is_file() and not p.name.startswith("."):
-            out.append((p, stem))
-    return out
+    """``(path, output stem)`` of every mesh file in ``in_dir``, as the CLI's directory runs list
+    them: sorted, hidden files skipped, and when two files share a stem (``s.ply`` and
+    ``s.obj``) each output named after the whole file name, so that no output replaces
+    another. Raises :class:`bodymark.BodymarkError` for a directory that cannot be read."""
+    from . import _bodymark
+
+    return [(Path(p), stem) for p, stem in _bodymark.list_meshes(os.fspath(in_dir))]
 
 
 def finished(out: PathLike) -> bool:

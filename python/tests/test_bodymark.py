@@ -261,6 +261,9 @@ def test_batch_helpers(body, tmp_path):
     for n in ("b.stl", "a.ply", ".hidden.ply", "readme.md"):
         (d / n).write_text("x")
     assert [s for _, s in list_meshes(d)] == ["a", "b"]
+    (d / "a.obj").write_text("x")  # two files of one stem: outputs named after the whole name
+    assert sorted(s for _, s in list_meshes(d)) == ["a.obj", "a.ply", "b"]
+    (d / "a.obj").unlink()
     out = tmp_path / "a.landmarks.json"
     with pytest.raises(bodymark.BodymarkError):
         detect_file(d / "a.ply", out)

@@ -326,6 +326,24 @@ fn view(
         .map_err(err)
 }
 
+/// The meshes of a directory as the CLI's directory runs list them: `(path, output stem)`,
+/// sorted, hidden files skipped, stems that two files share made whole file names.
+#[pyfunction]
+fn list_meshes(dir: PathBuf) -> PyResult<Vec<(String, String)>> {
+    let listing = bodymark_data::dataset::list_meshes(&dir).map_err(|e| err(e.into()))?;
+    Ok(listing
+        .meshes
+        .into_iter()
+        .map(|m| (m.path.display().to_string(), m.output_stem))
+        .collect())
+}
+
+/// The stem of a mesh file name (`scan.ply.gz` -> `scan`), or `None` if it is not a mesh.
+#[pyfunction]
+fn mesh_stem(name: &str) -> Option<String> {
+    bodymark_data::dataset::mesh_stem(name).map(|(s, _)| s)
+}
+
 /// The landmark methods: JSON text of a list of `{name, summary, kind}`.
 #[pyfunction]
 fn methods() -> PyResult<String> {
@@ -362,6 +380,8 @@ fn _bodymark(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit, m)?)?;
     m.add_function(wrap_pyfunction!(methods, m)?)?;
     m.add_function(wrap_pyfunction!(view, m)?)?;
+    m.add_function(wrap_pyfunction!(list_meshes, m)?)?;
+    m.add_function(wrap_pyfunction!(mesh_stem, m)?)?;
     m.add_function(wrap_pyfunction!(catalog, m)?)?;
     Ok(())
 }

@@ -154,7 +154,8 @@ window.bodymarkViewer = { ready: false };
     m.position.set(l.position[0], l.position[1], l.position[2]);
     m.scale.setScalar(markerScale(l));
     m.userData.lm = l;
-    l.shown = nearestShown(l.position);
+    // the display vertex of the landmark: its own vertex when the mesh is shown whole
+    l.shown = !fullIndex && Number.isInteger(l.vertex) && l.vertex < nv ? l.vertex : nearestShown(l.position);
     markers.add(m);
     l.marker = m;
     l.label = makeLabel(l.name, "bm-lm", l.name);

@@ -2,6 +2,7 @@
 
 use super::Global;
 use anyhow::{bail, Context};
+use bodymark_api::view::Sidecars;
 use bodymark_data::format::{self, LandmarkFile, MeasurementFile, PartsFile};
 use bodymark_mesh::{Mesh, Units};
 use bodymark_view::{IndexEntry, ViewOptions};
@@ -72,8 +73,6 @@ fn file_name(p: &Path) -> String {
 fn stem_of(p: &Path) -> String {
     super::output::mesh_file_stem(p)
 }
-
-use bodymark_api::view::Sidecars;
 
 fn write_page(
     mesh_path: &Path,
