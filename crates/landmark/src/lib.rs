@@ -11,13 +11,16 @@
 pub mod baselines;
 pub mod boost;
 mod error;
+pub mod heatkp;
 pub mod model;
 pub mod phds;
+pub mod prepare;
 pub mod registry;
 pub mod scan;
 mod types;
 
 pub use error::{Error, Result};
 pub use model::{ModelFile, ModelHeader, TrainingSummary};
+pub use prepare::{PrepareOptions, PreparedBody};
 pub use registry::{load_model, method, Method, METHODS};
 pub use types::{Detection, Landmarker, Prediction, StageTime, TrainOptions};

@@ -30,6 +30,7 @@ pub static METHODS: &[Method] = &[
     crate::baselines::RANDOM_VERTEX,
     crate::baselines::TEMPLATE_NN,
     crate::scan::SCAN,
+    crate::heatkp::HEATKP,
 ];
 
 /// The names of all methods, comma-separated, for messages.

@@ -124,6 +124,24 @@ pub trait Landmarker: Send + Sync {
     /// A mesh that is processed but doubtful gives low confidences and warnings, not an error.
     fn predict(&self, mesh: &Mesh) -> Result<Prediction>;
 
+    /// What this method needs prepared per scan (`None`: it prepares nothing shared and
+    /// works on the input mesh alone).
+    fn preparation(&self) -> Option<crate::PrepareOptions> {
+        None
+    }
+
+    /// Find the landmarks on a scan prepared once for every method
+    /// ([`crate::PreparedBody`]). The default runs [`Landmarker::predict`] on the input mesh;
+    /// methods that use the shared working mesh, segments, frame or eigenpairs override it
+    /// and fall back to `predict` when the body was prepared with options that do not serve
+    /// them ([`crate::PrepareOptions::serves`]).
+    ///
+    /// # Errors
+    /// As [`Landmarker::predict`].
+    fn predict_prepared(&self, body: &crate::PreparedBody<'_>) -> Result<Prediction> {
+        self.predict(body.input)
+    }
+
     /// Serialise as a model file.
     ///
     /// # Errors

@@ -203,7 +203,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
             .collect();
         if !missing.is_empty() {
             eprintln!(
-                "warning: no training sample has {} of the requested landmarks, which the model will not place: {}",
+                "warning: the model will not place {} of the requested landmarks (absent from the training data, or, for heatkp, near no salient point on enough bodies): {}",
                 missing.len(),
                 missing.join(", ")
             );

@@ -156,7 +156,7 @@ pub fn load(model: &ModelFile) -> Result<Box<dyn Landmarker>> {
     Ok(Box::new(Phds::from_model(model)?))
 }
 
-fn progress_bar(show: bool, len: usize, what: &str) -> indicatif::ProgressBar {
+pub(crate) fn progress_bar(show: bool, len: usize, what: &str) -> indicatif::ProgressBar {
     if !show {
         return indicatif::ProgressBar::hidden();
     }
@@ -524,60 +524,77 @@ impl Phds {
         seg: &bodymark_segment::Segmentation,
         segment_s: f64,
     ) -> Result<Prediction> {
-        let not_body = seg
-            .warnings
-            .iter()
-            .any(|w| matches!(w, bodymark_segment::Warning::NotABody { .. }));
-        let mut pred = match pred {
-            Ok(p) => p,
-            Err(Error::Input(m)) if not_body => {
-                return Err(Error::Input(format!(
-                    "{m}; the segmenter says: {}",
-                    seg.warnings
-                        .iter()
-                        .map(|w| w.to_string())
-                        .collect::<Vec<_>>()
-                        .join("; ")
-                )))
-            }
-            Err(e) => return Err(e),
-        };
-        let cs = seg.confidence.segmentation.clamp(0.0, 1.0);
-        let cf = seg.confidence.frame.clamp(0.0, 1.0);
-        for d in &mut pred.landmarks {
-            let sided = d.name.ends_with("_l") || d.name.ends_with("_r");
-            d.confidence *= if sided { cs * cf } else { cs };
-            if not_body {
-                d.confidence = d.confidence.min(0.1);
-            }
-        }
-        let mut warnings: Vec<String> = seg.warnings.iter().map(|w| w.to_string()).collect();
-        if not_body {
-            warnings.push(
-                "landmarks on a shape that does not look like a body are meaningless; every \
-                 confidence was capped at 0.1"
-                    .into(),
-            );
-        }
-        // The low-confidence summary is recomputed after the segmenter's factors.
-        pred.warnings.retain(|w| !w.contains("have low confidence"));
-        let low = pred.landmarks.iter().filter(|d| d.confidence < 0.3).count();
-        if !pred.landmarks.is_empty() && low * 2 > pred.landmarks.len() {
-            pred.warnings.push(format!(
-                "{low} of {} landmarks have low confidence: is this a complete human body?",
-                pred.landmarks.len()
-            ));
-        }
-        warnings.append(&mut pred.warnings);
-        pred.warnings = warnings;
-        for st in &mut pred.timings {
-            if st.stage == "segment" {
-                st.seconds += segment_s;
-            }
-        }
-        Ok(pred)
+        fold_segmentation(pred, seg, segment_s)
     }
+}
 
+/// Fold the segmenter's confidences and warnings into a prediction: every confidence times
+/// the segmentation confidence, sided ones also times the frame confidence, capped at 0.1 on
+/// a shape the segmenter says is not a body; the segmenter's warnings first; `segment_s` added
+/// to the `segment` stage.
+///
+/// # Errors
+/// `pred`'s error, with the segmenter's warnings when it says the shape is not a body.
+pub(crate) fn fold_segmentation(
+    pred: Result<Prediction>,
+    seg: &bodymark_segment::Segmentation,
+    segment_s: f64,
+) -> Result<Prediction> {
+    let not_body = seg
+        .warnings
+        .iter()
+        .any(|w| matches!(w, bodymark_segment::Warning::NotABody { .. }));
+    let mut pred = match pred {
+        Ok(p) => p,
+        Err(Error::Input(m)) if not_body => {
+            return Err(Error::Input(format!(
+                "{m}; the segmenter says: {}",
+                seg.warnings
+                    .iter()
+                    .map(|w| w.to_string())
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            )))
+        }
+        Err(e) => return Err(e),
+    };
+    let cs = seg.confidence.segmentation.clamp(0.0, 1.0);
+    let cf = seg.confidence.frame.clamp(0.0, 1.0);
+    for d in &mut pred.landmarks {
+        let sided = d.name.ends_with("_l") || d.name.ends_with("_r");
+        d.confidence *= if sided { cs * cf } else { cs };
+        if not_body {
+            d.confidence = d.confidence.min(0.1);
+        }
+    }
+    let mut warnings: Vec<String> = seg.warnings.iter().map(|w| w.to_string()).collect();
+    if not_body {
+        warnings.push(
+            "landmarks on a shape that does not look like a body are meaningless; every \
+                 confidence was capped at 0.1"
+                .into(),
+        );
+    }
+    // The low-confidence summary is recomputed after the segmenter's factors.
+    pred.warnings.retain(|w| !w.contains("have low confidence"));
+    let low = pred.landmarks.iter().filter(|d| d.confidence < 0.3).count();
+    if !pred.landmarks.is_empty() && low * 2 > pred.landmarks.len() {
+        pred.warnings.push(format!(
+            "{low} of {} landmarks have low confidence: is this a complete human body?",
+            pred.landmarks.len()
+        ));
+    }
+    warnings.append(&mut pred.warnings);
+    pred.warnings = warnings;
+    for st in &mut pred.timings {
+        if st.stage == "segment" {
+            st.seconds += segment_s;
+        }
+    }
+    Ok(pred)
+}
+
+impl Phds {
     /// The shared second half of prediction: descriptors, regression and placement on a
     /// working mesh whose vertices carry `parts`.
     fn predict_working(
@@ -850,7 +867,7 @@ impl Phds {
 }
 
 /// The segmenter's body frame as the refinement rules' axes.
-fn axes_of(f: &bodymark_segment::BodyFrame) -> rules::Axes {
+pub(crate) fn axes_of(f: &bodymark_segment::BodyFrame) -> rules::Axes {
     rules::Axes {
         up: f.up,
         front: f.front,
@@ -970,7 +987,7 @@ pub fn segment_mesh(
 }
 
 /// The segmenter's errors as this crate's.
-fn segment_error(e: bodymark_segment::Error) -> Error {
+pub(crate) fn segment_error(e: bodymark_segment::Error) -> Error {
     match e {
         bodymark_segment::Error::BadMesh(m) => Error::Input(format!("segmentation: {m}")),
         bodymark_segment::Error::Mesh(m) => Error::Input(format!("segmentation: {m}")),
@@ -979,7 +996,7 @@ fn segment_error(e: bodymark_segment::Error) -> Error {
 }
 
 /// Geodesic diameter estimate: two Dijkstra sweeps on the edge graph.
-fn approximate_diameter(mesh: &Mesh) -> f64 {
+pub(crate) fn approximate_diameter(mesh: &Mesh) -> f64 {
     use bodymark_spectral::geodesic::dijkstra;
     let far = |d: &[f64]| {
         d.iter()
@@ -1014,6 +1031,18 @@ impl Landmarker for Phds {
         self.predict_with_segmentation(mesh).map(|(p, _)| p)
     }
 
+    fn preparation(&self) -> Option<crate::PrepareOptions> {
+        Some(self.prepare_options())
+    }
+
+    fn predict_prepared(&self, body: &crate::PreparedBody<'_>) -> Result<Prediction> {
+        if body.options.serves(&self.prepare_options()) {
+            self.predict_on(body)
+        } else {
+            self.predict(body.input)
+        }
+    }
+
     fn to_model(&self) -> Result<ModelFile> {
         let payload = encode_payload(&Payload {
             settings: self.settings.clone(),
@@ -1035,6 +1064,20 @@ impl Landmarker for Phds {
 }
 
 impl Phds {
+    /// The shared preparation this model needs: its working resolution, and its eigenpairs
+    /// when a feature block is spectral.
+    pub fn prepare_options(&self) -> crate::PrepareOptions {
+        let spectral = self.settings.features.blocks.iter().any(|b| b.spectral());
+        crate::PrepareOptions {
+            working_vertices: self.settings.working_vertices,
+            eigenpairs: if spectral {
+                self.settings.features.eigenpairs
+            } else {
+                0
+            },
+        }
+    }
+
     /// [`Landmarker::predict`], also handing back the segmentation it ran on its working mesh
     /// (labels on the working mesh's vertices, `seg.working.mesh`; the frame in the input's
     /// coordinates), so that callers that need the segments or the frame as well (`bodymark
@@ -1046,42 +1089,23 @@ impl Phds {
         &self,
         mesh: &Mesh,
     ) -> Result<(Prediction, bodymark_segment::Segmentation)> {
-        let t = Instant::now();
-        let mut segmenter = bodymark_segment::Segmenter::default_model()
-            .map_err(|e| Error::Other(format!("the embedded segmenter: {e}")))?;
-        let working = WorkingMesh::new(mesh, self.settings.working_vertices)?;
-        let resample_s = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let spectral = self.settings.features.blocks.iter().any(|b| b.spectral());
-        let mut options = segmenter.options().clone();
-        options.keep_eigenpairs = if spectral {
-            self.settings.features.eigenpairs
-        } else {
-            0
+        let body = crate::PreparedBody::new(mesh, self.prepare_options())?;
+        let pred = self.predict_on(&body)?;
+        Ok((pred, body.segmentation))
+    }
+
+    /// Prediction on a body prepared with options that serve this model.
+    fn predict_on(&self, body: &crate::PreparedBody<'_>) -> Result<Prediction> {
+        let mut timings = body.timings();
+        let seg = &body.segmentation;
+        let eigenpairs = match self.prepare_options().eigenpairs {
+            0 => None,
+            _ => body.shared_eigenpairs().cloned(),
         };
-        segmenter.set_options(options);
-        let mut seg = segmenter
-            .segment_working(&working.mesh)
-            .map_err(segment_error)?;
-        let segment_s = t.elapsed().as_secs_f64();
-        let eigenpairs = seg.working.eigenpairs.take().filter(|_| {
-            seg.working.mesh.vertex_count() == working.mesh.vertex_count()
-                && seg.working.mesh.positions == working.mesh.positions
-        });
-        let mut timings = vec![
-            StageTime {
-                stage: "resample".into(),
-                seconds: resample_s,
-            },
-            StageTime {
-                stage: "segment".into(),
-                seconds: 0.0,
-            },
-        ];
         let pred = self
             .predict_working(
-                mesh,
-                &working,
+                body.input,
+                &body.working,
                 &seg.parts14,
                 eigenpairs,
                 Some(axes_of(&seg.frame)),
@@ -1091,7 +1115,6 @@ impl Phds {
                 p.timings = timings;
                 p
             });
-        let pred = self.fold_segmentation(pred, &seg, segment_s)?;
-        Ok((pred, seg))
+        self.fold_segmentation(pred, seg, body.segment_s)
     }
 }

@@ -422,6 +422,16 @@ impl<'a> Context<'a> {
         })
     }
 
+    /// The value at `x` of the height function of landmark `name`'s rule (what its
+    /// definition maximises: height along body up for the head top, distance from the wrist
+    /// for a fingertip, …), `None` when it has no rule or the rule's reference is missing.
+    pub fn height(&self, name: &str, x: DVec3) -> Option<f64> {
+        let rule = rule_of(name)?;
+        let side = catalog::landmark(name)?.side;
+        let (h, _) = self.objective(rule, side)?;
+        Some(h.at(x))
+    }
+
     /// The refined position of landmark `name` predicted at `x0` (a point to project onto
     /// the input surface), `None` when it has no rule or no input vertex of its segments lies
     /// within the radius.
