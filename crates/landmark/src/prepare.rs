@@ -102,13 +102,43 @@ impl<'a> PreparedBody<'a> {
             .segment_working(&working.mesh)
             .map_err(crate::phds::segment_error)?;
         let segment_s = t.elapsed().as_secs_f64();
-        // The segmenter may re-make its own working mesh; its eigenpairs are ours only when it
-        // kept this one.
-        let eigenpairs = segmentation.working.eigenpairs.take().filter(|p| {
-            segmentation.working.mesh.vertex_count() == working.mesh.vertex_count()
-                && segmentation.working.mesh.positions == working.mesh.positions
-                && p.vectors.nrows() == working.mesh.vertex_count()
+        // The segmenter's working mesh is this one with its vertices re-numbered (it keeps the
+        // largest component as a sub-mesh); its `input_vertex` says which of ours each of its
+        // vertices is, so its eigenvectors are ours with the rows permuted.
+        let theirs = segmentation.working.eigenpairs.take();
+        let eigenpairs = theirs.and_then(|p| {
+            let n = working.mesh.vertex_count();
+            let sw = &segmentation.working;
+            if sw.mesh.vertex_count() != n || p.vectors.nrows() != n {
+                return None;
+            }
+            let mut ours_to_theirs = vec![u32::MAX; n];
+            for (theirs, ours) in sw.input_vertex.iter().enumerate() {
+                let o = (*ours)? as usize;
+                if o >= n || ours_to_theirs[o] != u32::MAX {
+                    return None;
+                }
+                ours_to_theirs[o] = theirs as u32;
+            }
+            // Every vertex mapped, and not moved (the segmenter moves spike vertices back).
+            if ours_to_theirs.iter().enumerate().any(|(o, &t)| {
+                t == u32::MAX || sw.mesh.positions[t as usize] != working.mesh.positions[o]
+            }) {
+                return None;
+            }
+            let vectors = bodymark_spectral::faer::Mat::<f64>::from_fn(n, p.len(), |r, c| {
+                p.vectors[(ours_to_theirs[r] as usize, c)]
+            });
+            Some(EigenPairs { vectors, ..p })
         });
+        log::debug!(
+            "prepare: the segmenter's eigenpairs {}",
+            if eigenpairs.is_some() {
+                "are shared"
+            } else {
+                "cannot be shared (another mesh)"
+            }
+        );
         Ok(PreparedBody {
             input,
             options,

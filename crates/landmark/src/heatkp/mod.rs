@@ -459,7 +459,20 @@ impl BodyPoints {
 /// # Errors
 /// [`Error::Input`] when the eigenpairs cannot be had.
 pub fn body_points(body: &PreparedBody<'_>, settings: &HeatKpSettings) -> Result<BodyPoints> {
+    let clock = Instant::now();
     let pairs = body.eigenpairs(settings.eigenpairs)?;
+    log::debug!(
+        "heatkp: eigenpairs {:.3} s ({})",
+        clock.elapsed().as_secs_f64(),
+        if body
+            .shared_eigenpairs()
+            .is_some_and(|p| p.len() >= settings.eigenpairs)
+        {
+            "the segmenter's"
+        } else {
+            "solved here"
+        }
+    );
     let k = settings.eigenpairs.min(pairs.len());
     let spectrum = Spectrum::new(&pairs.values[..k], pairs.vectors.subcols(0, k));
     let adf = points::adf_scales(spectrum);
@@ -482,6 +495,7 @@ pub fn body_points(body: &PreparedBody<'_>, settings: &HeatKpSettings) -> Result
         settings.ring,
         settings.merge * diameter,
     );
+    log::debug!("heatkp: maxima {:.3} s", clock.elapsed().as_secs_f64());
     let frame = &body.segmentation.frame;
     let parts = body.parts14();
     let ctx = rules_context(body);
