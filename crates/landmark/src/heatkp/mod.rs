@@ -138,6 +138,10 @@ pub struct HeatKpSettings {
     pub prototype_subjects: usize,
     /// Training points kept per class (a seeded subsample). Default 400.
     pub max_per_class: usize,
+    /// Training points kept of `none` (most salient points are near no landmark; keeping
+    /// more of them keeps the K-NN's prior nearer the truth). Default 400.
+    #[serde(default = "default_max_none")]
+    pub max_none: usize,
     /// Covariance shrinkage of the Fisher discriminant. Default 0.01.
     pub shrinkage: f64,
     /// A class is learned when its landmark has a salient point on at least this share of
@@ -176,6 +180,10 @@ pub struct HeatKpSettings {
 
 fn default_precision() -> f64 {
     0.95
+}
+
+fn default_max_none() -> usize {
+    400
 }
 
 fn default_within() -> f64 {
@@ -274,6 +282,7 @@ impl Default for HeatKpSettings {
             k: 10,
             prototype_subjects: 5,
             max_per_class: 400,
+            max_none: 400,
             shrinkage: 0.01,
             min_class_share: 0.2,
             min_confidence: 0.5,
@@ -336,6 +345,7 @@ impl HeatKpSettings {
                 "k" => s.k = whole()?.max(1),
                 "prototype_subjects" => s.prototype_subjects = whole()?.max(1),
                 "max_per_class" => s.max_per_class = whole()?.max(10),
+                "max_none" => s.max_none = whole()?.max(10),
                 "shrinkage" => s.shrinkage = num()?.clamp(0.0, 0.99),
                 "min_class_share" => s.min_class_share = num()?.clamp(0.0, 1.0),
                 "min_confidence" => s.min_confidence = num()?.clamp(0.0, 1.0),
@@ -362,7 +372,7 @@ impl HeatKpSettings {
                     return Err(Error::Training(format!(
                         "unknown heatkp setting '{other}'; known: working_vertices, eigenpairs, \
                          scales, ring, merge, label_radius, descriptor, classifier, k, \
-                         prototype_subjects, max_per_class, shrinkage, min_class_share, \
+                         prototype_subjects, max_per_class, max_none, shrinkage, min_class_share, \
                          min_confidence, part_gate, precision, correct_within, extremal, refine, snap_fingertips"
                     )))
                 }
@@ -835,7 +845,11 @@ pub fn training_set(
     let mut subjects = Vec::new();
     for (c, r) in rows.iter_mut().enumerate() {
         r.shuffle(&mut rng);
-        r.truncate(settings.max_per_class);
+        r.truncate(if c == 0 {
+            settings.max_none
+        } else {
+            settings.max_per_class
+        });
         r.sort_unstable();
         for &(b, i) in r.iter() {
             examples.push(&bodies[b].points.descriptors(kind)[i], c as u16);
