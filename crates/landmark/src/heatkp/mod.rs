@@ -492,6 +492,7 @@ pub fn body_points(body: &PreparedBody<'_>, settings: &HeatKpSettings) -> Result
     let per_scale = settings
         .scales
         .iter()
+        .filter(|&&s| s >= 1 && s <= adf.ncols())
         .map(|&s| {
             let col: Vec<f64> = (0..adf.nrows()).map(|i| adf[(i, s - 1)]).collect();
             (s, points::ring_maxima(nb, &col, settings.ring).len())
