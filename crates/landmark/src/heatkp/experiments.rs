@@ -4,8 +4,8 @@
 
 use super::classify::Examples;
 use super::points::Descriptor;
-use super::{fit_classifiers, training_set, Classifier, HeatKp, HeatKpSettings, LabelledBody};
-use crate::{Result, TrainingSummary};
+use super::{Classifier, HeatKp, HeatKpSettings, LabelledBody};
+use crate::Result;
 use std::fmt::Write;
 
 /// The merged label of a side-less class (paper 002 merges close points and regions: 33 → 24
@@ -77,7 +77,7 @@ pub fn cross_validate(
     subjects.sort_unstable();
     subjects.dedup();
     let folds = folds.clamp(2, subjects.len().max(2));
-    let fold_of = |s: &str| subjects.iter().position(|x| *x == s).unwrap_or(0) % folds;
+    let fold = super::subject_folds(bodies, folds);
     let mut rows = Vec::new();
     for descriptor in [Descriptor::Hks, Descriptor::Dhks] {
         for classifier in [Classifier::Knn, Classifier::Dissimilarity] {
@@ -90,44 +90,26 @@ pub fn cross_validate(
             let (mut wrong_l, mut total_l) = (0usize, 0usize);
             let mut per: std::collections::BTreeMap<String, (usize, usize)> = Default::default();
             for f in 0..folds {
-                let train: Vec<LabelledBody> = bodies
+                let train: Vec<&LabelledBody> = bodies
                     .iter()
-                    .filter(|b| fold_of(&b.subject) != f)
-                    .cloned()
+                    .zip(&fold)
+                    .filter(|(_, &k)| k != f)
+                    .map(|(b, _)| b)
                     .collect();
-                let test: Vec<&LabelledBody> =
-                    bodies.iter().filter(|b| fold_of(&b.subject) == f).collect();
+                let test: Vec<&LabelledBody> = bodies
+                    .iter()
+                    .zip(&fold)
+                    .filter(|(_, &k)| k == f)
+                    .map(|(b, _)| b)
+                    .collect();
                 if train.is_empty() || test.is_empty() {
                     continue;
                 }
-                let set = training_set(&train, descriptor, &st, seed);
-                let (knn, dissimilarity) = fit_classifiers(&set, &st, seed)?;
-                let model = HeatKp {
-                    settings: st.clone(),
-                    classes: set.classes.clone(),
-                    allowed_parts: set.allowed_parts.clone(),
-                    knn,
-                    dissimilarity,
-                    thresholds: Vec::new(),
-                    training: TrainingSummary::default(),
-                };
+                let model = HeatKp::fit_on(&train, &st, seed)?;
                 for b in test {
                     for (i, truth) in b.labels.iter().enumerate() {
                         let p = model.posteriors(&b.points, i);
-                        let c = p
-                            .iter()
-                            .enumerate()
-                            .fold(
-                                (0, f64::NEG_INFINITY),
-                                |m, (c, &v)| {
-                                    if v > m.1 {
-                                        (c, v)
-                                    } else {
-                                        m
-                                    }
-                                },
-                            )
-                            .0;
+                        let c = super::best_class(&p).0;
                         let got = model.classes[c].as_str();
                         // A truth label the training folds never learned counts as `none`.
                         let truth = if model.classes.iter().any(|x| x == truth) {

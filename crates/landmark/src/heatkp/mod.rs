@@ -401,11 +401,7 @@ impl HeatKpSettings {
 
 /// The `parts8` index of a `parts14` label (`-1` stays `-1`).
 pub fn part8_of(p14: i32) -> i32 {
-    match p14 {
-        p if p < 0 => -1,
-        0 | 1 => p14,
-        p => (p - 2) / 2 + 2,
-    }
+    usize::try_from(p14).map_or(-1, |i| catalog::parts14_to_parts8(i) as i32)
 }
 
 /// The side of a `parts14` label: `Some(true)` left, `Some(false)` right, `None` for head,
@@ -469,6 +465,19 @@ impl BodyPoints {
 /// # Errors
 /// [`Error::Input`] when the eigenpairs cannot be had.
 pub fn body_points(body: &PreparedBody<'_>, settings: &HeatKpSettings) -> Result<BodyPoints> {
+    body_points_in(body, settings, &rules_context(body))
+}
+
+/// [`body_points`] with the refinement rules' context made by the caller
+/// ([`rules_context`]), so that a prediction makes it once.
+///
+/// # Errors
+/// As [`body_points`].
+pub fn body_points_in(
+    body: &PreparedBody<'_>,
+    settings: &HeatKpSettings,
+    ctx: &crate::phds::rules::Context<'_>,
+) -> Result<BodyPoints> {
     let clock = Instant::now();
     let pairs = body.eigenpairs(settings.eigenpairs)?;
     log::debug!(
@@ -509,7 +518,6 @@ pub fn body_points(body: &PreparedBody<'_>, settings: &HeatKpSettings) -> Result
     log::debug!("heatkp: maxima {:.3} s", clock.elapsed().as_secs_f64());
     let frame = &body.segmentation.frame;
     let parts = body.parts14();
-    let ctx = rules_context(body);
     let heights = EXTREMAL
         .iter()
         .filter_map(|&name| {
@@ -673,6 +681,51 @@ pub fn labelled_body(
     })
 }
 
+/// The fold (`0..folds`) of each body: its subject's rank among the sorted distinct subjects,
+/// modulo `folds`, so no subject is in two folds.
+pub fn subject_folds(bodies: &[LabelledBody], folds: usize) -> Vec<usize> {
+    let mut subjects: Vec<&str> = bodies.iter().map(|b| b.subject.as_str()).collect();
+    subjects.sort_unstable();
+    subjects.dedup();
+    bodies
+        .iter()
+        .map(|b| subjects.binary_search(&b.subject.as_str()).unwrap_or(0) % folds.max(1))
+        .collect()
+}
+
+/// The index and value of the largest posterior (the first on ties; `(0, -inf)` when empty).
+pub fn best_class(p: &[f64]) -> (usize, f64) {
+    p.iter().enumerate().fold(
+        (0, f64::NEG_INFINITY),
+        |b, (c, &v)| if v > b.1 { (c, v) } else { b },
+    )
+}
+
+impl HeatKp {
+    /// A model with uncalibrated thresholds trained on `bodies` (a cross-validation's training
+    /// folds).
+    ///
+    /// # Errors
+    /// As [`fit_classifiers`].
+    pub fn fit_on(
+        bodies: &[&LabelledBody],
+        settings: &HeatKpSettings,
+        seed: u64,
+    ) -> Result<HeatKp> {
+        let set = training_set(bodies, settings.descriptor, settings, seed);
+        let (knn, dissimilarity) = fit_classifiers(&set, settings, seed)?;
+        Ok(HeatKp {
+            settings: settings.clone(),
+            classes: set.classes,
+            allowed_parts: set.allowed_parts,
+            knn,
+            dissimilarity,
+            thresholds: Vec::new(),
+            training: TrainingSummary::default(),
+        })
+    }
+}
+
 /// Per-class thresholds by a 3-fold subject-wise cross-validation on the training bodies: the
 /// held-out bodies' points are named with every threshold at 0, each returned landmark is
 /// right when it lies within `settings.correct_within` of the diameter (geodesic) of the true
@@ -689,32 +742,25 @@ pub fn calibrate(
     seed: u64,
 ) -> Result<Vec<f64>> {
     let folds = 3usize;
-    let mut subjects: Vec<&str> = bodies.iter().map(|b| b.subject.as_str()).collect();
-    subjects.sort_unstable();
-    subjects.dedup();
-    let fold_of = |s: &str| subjects.iter().position(|x| *x == s).unwrap_or(0) % folds;
+    let fold = subject_folds(bodies, folds);
     let mut seen: Vec<Vec<(f64, bool)>> = vec![Vec::new(); classes.len()];
     for f in 0..folds {
-        let train: Vec<LabelledBody> = bodies
+        let train: Vec<&LabelledBody> = bodies
             .iter()
-            .filter(|b| fold_of(&b.subject) != f)
-            .cloned()
+            .zip(&fold)
+            .filter(|(_, &k)| k != f)
+            .map(|(b, _)| b)
             .collect();
         if train.is_empty() || train.len() == bodies.len() {
             continue;
         }
-        let set = training_set(&train, settings.descriptor, settings, seed);
-        let (knn, dissimilarity) = fit_classifiers(&set, settings, seed)?;
-        let model = HeatKp {
-            settings: settings.clone(),
-            classes: set.classes.clone(),
-            allowed_parts: set.allowed_parts.clone(),
-            knn,
-            dissimilarity,
-            thresholds: Vec::new(),
-            training: TrainingSummary::default(),
-        };
-        for b in bodies.iter().filter(|b| fold_of(&b.subject) == f) {
+        let model = HeatKp::fit_on(&train, settings, seed)?;
+        for b in bodies
+            .iter()
+            .zip(&fold)
+            .filter(|(_, &k)| k == f)
+            .map(|(b, _)| b)
+        {
             for (name, i, p) in model.name_points_above(&b.points, Some(0.0)) {
                 let base = base_name(name);
                 let Some(c) = classes.iter().position(|x| x == base) else {
@@ -796,7 +842,7 @@ pub struct TrainingSet {
 /// `min_class_share` of the bodies have a point labelled with it; each class keeps at most
 /// `max_per_class` examples (a seeded subsample).
 pub fn training_set(
-    bodies: &[LabelledBody],
+    bodies: &[&LabelledBody],
     kind: Descriptor,
     settings: &HeatKpSettings,
     seed: u64,
@@ -937,7 +983,8 @@ impl HeatKp {
                 ds.name()
             )));
         }
-        let set = training_set(&bodies, settings.descriptor, &settings, opts.seed);
+        let refs: Vec<&LabelledBody> = bodies.iter().collect();
+        let set = training_set(&refs, settings.descriptor, &settings, opts.seed);
         if set.classes.len() < 2 {
             return Err(Error::Training(
                 "no landmark has salient points near it on enough bodies".into(),
@@ -1032,15 +1079,7 @@ impl HeatKp {
         let post: Vec<Vec<f64>> = (0..pts.points.len())
             .map(|i| self.posteriors(pts, i))
             .collect();
-        let arg: Vec<(usize, f64)> = post
-            .iter()
-            .map(|p| {
-                p.iter().enumerate().fold(
-                    (0, f64::NEG_INFINITY),
-                    |b, (c, &v)| if v > b.1 { (c, v) } else { b },
-                )
-            })
-            .collect();
+        let arg: Vec<(usize, f64)> = post.iter().map(|p| best_class(p)).collect();
         let mut out = Vec::new();
         for def in catalog::LANDMARKS.iter() {
             let base = base_name(def.name);
@@ -1087,7 +1126,8 @@ impl HeatKp {
     fn predict_on(&self, body: &PreparedBody<'_>) -> Result<Prediction> {
         let mut timings = body.timings();
         let t = Instant::now();
-        let pts = body_points(body, &self.settings)?;
+        let ctx = rules_context(body);
+        let pts = body_points_in(body, &self.settings, &ctx)?;
         timings.push(StageTime {
             stage: "salient points".into(),
             seconds: t.elapsed().as_secs_f64(),
@@ -1100,7 +1140,6 @@ impl HeatKp {
         });
         let mesh = body.mesh();
         let back = body.back_map();
-        let ctx = rules_context(body);
         let selection = crate::phds::rules::Selection::from_env();
         let mut landmarks = Vec::new();
         for (name, i, p) in named {
