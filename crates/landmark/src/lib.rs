@@ -13,6 +13,7 @@ pub mod boost;
 mod error;
 pub mod heatkp;
 pub mod model;
+pub mod mrf;
 pub mod phds;
 pub mod prepare;
 pub mod registry;

@@ -31,6 +31,7 @@ pub static METHODS: &[Method] = &[
     crate::baselines::TEMPLATE_NN,
     crate::scan::SCAN,
     crate::heatkp::HEATKP,
+    crate::mrf::MRF,
 ];
 
 /// The names of all methods, comma-separated, for messages.

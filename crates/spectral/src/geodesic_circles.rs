@@ -34,7 +34,8 @@ impl Default for GeodesicCircleOptions {
 /// of $\{x : d(x) \le r\}$ is integrated exactly for the piecewise-linear distance on each
 /// triangle.
 pub fn areas(mesh: &Mesh, radii: &[f64]) -> Mat<f64> {
-    circles(mesh, radii).0
+    let all: Vec<u32> = (0..mesh.vertex_count() as u32).collect();
+    circles(mesh, radii, &all).0
 }
 
 /// The geodesic-circle descriptor of paper 003 (Wuhrer et al.), §4.1: for each vertex and
@@ -52,6 +53,33 @@ pub fn areas(mesh: &Mesh, radii: &[f64]) -> Mat<f64> {
 /// [`Error::InvalidArgument`] for non-positive radii or scale; errors of the heat method when
 /// the diameter must be computed.
 pub fn descriptor(mesh: &Mesh, options: &GeodesicCircleOptions) -> Result<Mat<f64>> {
+    let all: Vec<u32> = (0..mesh.vertex_count() as u32).collect();
+    descriptor_at(mesh, options, &all)
+}
+
+/// [`descriptor`] at the given vertices only: row `i` is vertex `vertices[i]`'s descriptor.
+/// The cost is proportional to `vertices.len()` (one truncated fast march each), so a method
+/// that only needs candidate vertices pays for them alone.
+///
+/// # Errors
+/// As [`descriptor`]; [`Error::InvalidArgument`] for a vertex index out of range.
+pub fn descriptor_at(
+    mesh: &Mesh,
+    options: &GeodesicCircleOptions,
+    vertices: &[u32],
+) -> Result<Mat<f64>> {
+    if let Some(&v) = vertices
+        .iter()
+        .find(|&&v| v as usize >= mesh.vertex_count())
+    {
+        return Err(Error::invalid(
+            "vertices",
+            format!(
+                "vertex {v} is out of range ({} vertices)",
+                mesh.vertex_count()
+            ),
+        ));
+    }
     if options.radii.iter().any(|&r| !(r > 0.0 && r.is_finite())) {
         return Err(Error::invalid(
             "radii",
@@ -72,7 +100,7 @@ pub fn descriptor(mesh: &Mesh, options: &GeodesicCircleOptions) -> Result<Mat<f6
         return Err(Error::EmptyMesh);
     }
     let abs: Vec<f64> = options.radii.iter().map(|r| r * scale).collect();
-    let (area, chi) = circles(mesh, &abs);
+    let (area, chi) = circles(mesh, &abs, vertices);
     Ok(Mat::from_fn(area.nrows(), area.ncols(), |v, j| {
         let r = options.radii[j];
         let a = area[(v, j)] / (scale * scale);
@@ -84,13 +112,21 @@ pub fn descriptor(mesh: &Mesh, options: &GeodesicCircleOptions) -> Result<Mat<f6
     }))
 }
 
-/// Areas and Euler characteristics of the geodesic disks.
-fn circles(mesh: &Mesh, radii: &[f64]) -> (Mat<f64>, Vec<Vec<i32>>) {
+/// Areas and Euler characteristics of the geodesic disks around `sources` (one row each).
+fn circles(mesh: &Mesh, radii: &[f64], sources: &[u32]) -> (Mat<f64>, Vec<Vec<i32>>) {
     let n = mesh.vertex_count();
     let nr = radii.len();
     if n == 0 || nr == 0 {
-        return (Mat::zeros(n, nr), vec![vec![0; nr]; n]);
+        return (
+            Mat::zeros(sources.len(), nr),
+            vec![vec![0; nr]; sources.len()],
+        );
     }
+    // Radii in ascending order (`order[k]` is the column of the k-th smallest), so a triangle
+    // adds its whole area to every radius past its farthest corner in one step.
+    let mut order: Vec<usize> = (0..nr).collect();
+    order.sort_by(|&a, &b| radii[a].total_cmp(&radii[b]));
+    let sorted: Vec<f64> = order.iter().map(|&j| radii[j]).collect();
     let rmax = radii.iter().cloned().fold(0.0, f64::max);
     let longest = mesh
         .faces
@@ -123,16 +159,22 @@ fn circles(mesh: &Mesh, radii: &[f64]) -> (Mat<f64>, Vec<Vec<i32>>) {
         }
     }
     let face_area: Vec<f64> = mesh.face_areas();
-    let rows: Vec<(Vec<f64>, Vec<i32>)> = (0..n)
-        .into_par_iter()
+    let rows: Vec<(Vec<f64>, Vec<i32>)> = sources
+        .par_iter()
+        .enumerate()
         .map_init(
             || (fm.workspace(), vec![u32::MAX; mesh.faces.len()]),
-            |(ws, stamp), v| {
-                fm.run(&[v as u32], reach, ws);
+            |(ws, stamp), (row, &source)| {
+                // `stamp` marks faces already counted for this row.
+                let v = row as u32;
+                fm.run(&[source], reach, ws);
                 let d = &ws.dist;
                 let mut vd: Vec<f64> = Vec::with_capacity(ws.settled.len());
                 let mut ed: Vec<f64> = Vec::new();
                 let mut fd: Vec<f64> = Vec::new();
+                // `full[k]`: area of triangles wholly inside the k-th smallest radius and not
+                // a smaller one (summed as a prefix afterwards); `area` the clipped parts.
+                let mut full = vec![0.0; nr + 1];
                 let mut area = vec![0.0; nr];
                 for &u in &ws.settled {
                     let du = d[u as usize];
@@ -143,20 +185,32 @@ fn circles(mesh: &Mesh, radii: &[f64]) -> (Mat<f64>, Vec<Vec<i32>>) {
                         }
                     }
                     for &f in &vf[vf_start[u as usize]..vf_start[u as usize + 1]] {
-                        if stamp[f as usize] == v as u32 {
+                        if stamp[f as usize] == v {
                             continue;
                         }
-                        stamp[f as usize] = v as u32;
+                        stamp[f as usize] = v;
                         let t = mesh.faces[f as usize];
                         let vals = [d[t[0] as usize], d[t[1] as usize], d[t[2] as usize]];
                         if vals.iter().any(|x| !x.is_finite()) {
                             continue;
                         }
-                        fd.push(vals[0].max(vals[1]).max(vals[2]));
-                        for (j, &r) in radii.iter().enumerate() {
-                            area[j] += face_area[f as usize] * clipped_fraction(vals, r);
+                        let hi = vals[0].max(vals[1]).max(vals[2]);
+                        let lo = vals[0].min(vals[1]).min(vals[2]);
+                        fd.push(hi);
+                        let a = face_area[f as usize];
+                        // Radii below `lo` get nothing, radii at or past `hi` the whole area.
+                        let first = sorted.partition_point(|&r| r <= lo);
+                        let whole = sorted.partition_point(|&r| r < hi);
+                        for k in first..whole {
+                            area[order[k]] += a * clipped_fraction(vals, sorted[k]);
                         }
+                        full[whole] += a;
                     }
+                }
+                let mut acc = 0.0;
+                for k in 0..nr {
+                    acc += full[k];
+                    area[order[k]] += acc;
                 }
                 vd.sort_by(|a, b| a.total_cmp(b));
                 ed.sort_by(|a, b| a.total_cmp(b));
@@ -170,7 +224,7 @@ fn circles(mesh: &Mesh, radii: &[f64]) -> (Mat<f64>, Vec<Vec<i32>>) {
             },
         )
         .collect();
-    let a = Mat::from_fn(n, nr, |v, j| rows[v].0[j]);
+    let a = Mat::from_fn(sources.len(), nr, |v, j| rows[v].0[j]);
     let c = rows.into_iter().map(|r| r.1).collect();
     (a, c)
 }
@@ -242,7 +296,7 @@ mod tests {
         // On a thin torus tube, a circle larger than the tube wraps around: χ = 0 (annulus);
         // on a sphere, geodesic disks are smaller than flat ones (positive curvature).
         let torus = shapes::torus(2.0, 0.2, 80, 12);
-        let (_, chi) = circles(&torus, &[0.05, 0.8]);
+        let (_, chi) = circles(&torus, &[0.05, 0.8], &[0]);
         assert_eq!(chi[0][0], 1);
         assert_eq!(chi[0][1], 0);
         let sphere = shapes::icosphere(1.0, 3);
@@ -262,5 +316,37 @@ mod tests {
             }
         )
         .is_err());
+    }
+
+    #[test]
+    fn a_subset_is_the_full_descriptor_s_rows_for_any_radius_order() {
+        let sphere = shapes::icosphere(1.0, 2);
+        let opts = GeodesicCircleOptions {
+            radii: vec![0.3, 0.05, 0.6, 0.15],
+            scale: Some(2.0),
+        };
+        let full = descriptor(&sphere, &opts).unwrap();
+        let pick = [7u32, 0, 41, 7];
+        let sub = descriptor_at(&sphere, &opts, &pick).unwrap();
+        assert_eq!(sub.nrows(), pick.len());
+        for (i, &v) in pick.iter().enumerate() {
+            for j in 0..opts.radii.len() {
+                assert!((sub[(i, j)] - full[(v as usize, j)]).abs() < 1e-12);
+            }
+        }
+        // Radii in another order give the same columns, moved.
+        let sorted = GeodesicCircleOptions {
+            radii: vec![0.05, 0.15, 0.3, 0.6],
+            scale: Some(2.0),
+        };
+        let s = descriptor_at(&sphere, &sorted, &pick).unwrap();
+        for i in 0..pick.len() {
+            assert!((s[(i, 0)] - sub[(i, 1)]).abs() < 1e-12);
+            assert!((s[(i, 3)] - sub[(i, 2)]).abs() < 1e-12);
+        }
+        // A disk growing on a sphere: the area increases with the radius.
+        let a = areas(&sphere, &sorted.radii);
+        assert!((1..4).all(|j| a[(3, j)] > a[(3, j - 1)]));
+        assert!(descriptor_at(&sphere, &opts, &[10_000]).is_err());
     }
 }
