@@ -115,7 +115,8 @@ pub struct MrfSettings {
     /// to it. Default 0.15.
     pub max_radius: f64,
     /// Candidate sites: the working vertices (farthest-point samples) where the descriptor is
-    /// computed and the labels `F_i` are drawn from. Default 1024.
+    /// computed and the labels `F_i` are drawn from. Default 768 (1024: 0.1 s slower, the same
+    /// on held-out synthetic bodies, a little worse on SHREC'07's `seed8`).
     pub sites: usize,
     /// Candidate sites per landmark and alignment (`|F_i|`). Default 80.
     pub candidates: usize,
@@ -135,6 +136,11 @@ pub struct MrfSettings {
     /// Radius (fraction of the diameter) within which the marginal probability around the
     /// MAP vertex counts towards a landmark's confidence. Default 0.03.
     pub confidence_radius: f64,
+    /// Radius (fraction of the diameter) within which a landmark defined on a segment
+    /// boundary ([`JUNCTIONS`]) moves onto it ([`Mrf::junction`]). Default 0.08; 0 turns it
+    /// off.
+    #[serde(default = "default_junction_radius")]
+    pub junction_radius: f64,
     /// Apply the catalog's refinement rules to the prediction. Default true.
     pub refine: bool,
     /// Move each MAP site to the best working vertex near it ([`Mrf::polish`]). Default true.
@@ -148,7 +154,7 @@ impl Default for MrfSettings {
             canonical_samples: 100,
             radii: 20,
             max_radius: 0.15,
-            sites: 1024,
+            sites: 768,
             candidates: 80,
             extremal_radius: 0.06,
             shrinkage: 0.1,
@@ -156,15 +162,20 @@ impl Default for MrfSettings {
             part_gate: true,
             min_part_share: 0.02,
             confidence_radius: 0.03,
+            junction_radius: default_junction_radius(),
             refine: true,
             polish: true,
         }
     }
 }
 
+fn default_junction_radius() -> f64 {
+    0.08
+}
+
 const SETTING_KEYS: &str = "working_vertices, canonical_samples, radii, max_radius, sites, \
      candidates, extremal_radius, \
-     shrinkage, node_weight, part_gate, min_part_share, confidence_radius, refine, polish";
+     shrinkage, node_weight, part_gate, min_part_share, confidence_radius, junction_radius, refine, polish";
 
 impl MrfSettings {
     /// The defaults with `--set` values applied.
@@ -201,6 +212,7 @@ impl MrfSettings {
                 "part_gate" => s.part_gate = flag()?,
                 "min_part_share" => s.min_part_share = num()?.clamp(0.0, 1.0),
                 "confidence_radius" => s.confidence_radius = num()?.max(0.0),
+                "junction_radius" => s.junction_radius = num()?.max(0.0),
                 "refine" => s.refine = flag()?,
                 "polish" => s.polish = flag()?,
                 other => {
@@ -241,6 +253,20 @@ pub const EXTREMAL: [&str; 6] = [
     "fingertip_r",
     "toe_l",
     "toe_r",
+];
+
+/// Landmarks on the boundary of two segments (`parts14` of the left side; the right side's
+/// are one more): the elbows between upper arm and forearm (the boundary is at the elbow
+/// crease), the wrist between forearm and hand, the inner knee between thigh and shank.
+/// Measured on held-out synthetic bodies (val31) and SHREC'07 (18 bodies): elbow 48.7/54.5 →
+/// 42.1/51.6 mm, inner elbow 72.9/60.8 → 68.3/55.8, inner knee 73.8/80.1 → 57.2/64.3, wrist
+/// 34.6/36.2 → 31.5/36.4, and better on SHREC'07 for each; the knee (the patella is in front
+/// of the crease: 46.7/61.7 → 70.6/84.7) and the ankle (no change) are not among them.
+pub const JUNCTIONS: [(&str, i32, i32); 4] = [
+    ("elbow", 2, 4),
+    ("elbow_inner", 2, 4),
+    ("wrist", 4, 6),
+    ("knee_inner", 8, 10),
 ];
 
 /// The plane a landmark's candidates are searched in (paper 003 §6).
@@ -354,6 +380,8 @@ pub struct MrfBody {
     pub parts14: Vec<i32>,
     /// Signed distance of every working vertex along the body frame's left axis.
     pub lateral: Vec<f64>,
+    /// The body frame's up axis.
+    pub up: DVec3,
     /// Geodesic diameter of the working mesh.
     pub diameter: f64,
     /// The candidate sites (working vertices, farthest-point order).
@@ -386,6 +414,7 @@ impl MrfBody {
                 .iter()
                 .map(|p| (*p - frame.origin).dot(frame.left))
                 .collect(),
+            up: frame.up,
             diameter,
             sites: farthest_points(&mesh.positions, settings.sites),
             canonical_s: t.elapsed().as_secs_f64(),
@@ -450,6 +479,76 @@ pub fn farthest_points(points: &[DVec3], k: usize) -> Vec<u32> {
         }
     }
     out
+}
+
+/// The crotch by its definition, "the lowest point of the torso between the legs": the torso
+/// vertex within `r` of `x0` that minimises its distance to the boundary with the left thigh
+/// plus its distance to the boundary with the right thigh plus half its height along the body
+/// frame's up (relative to `x0`). `None` when the torso does not touch both thighs.
+///
+/// Measured on held-out synthetic bodies (val31): crotch 49.9 → 32.1 mm mean (the lowest
+/// torso point alone: 49.9; the legs' term alone: 41.1; weights 1 and 2 for the height: 30.8
+/// and 34.2), SHREC'07 (18 bodies) 0.0401 → 0.0318 of the diameter.
+pub fn between_the_legs(
+    neighbours: &[Vec<u32>],
+    mb: &MrfBody,
+    mesh: &Mesh,
+    x0: DVec3,
+    r: f64,
+) -> Option<u32> {
+    const TORSO: i32 = 1;
+    const THIGH_L: i32 = 8;
+    let boundary = |thigh: i32| -> Vec<DVec3> {
+        (0..mesh.vertex_count())
+            .filter(|&u| {
+                mb.parts14[u] == TORSO
+                    && neighbours[u]
+                        .iter()
+                        .any(|&w| mb.parts14[w as usize] == thigh)
+            })
+            .map(|u| mesh.positions[u])
+            .collect()
+    };
+    let (bl, br) = (boundary(THIGH_L), boundary(THIGH_L + 1));
+    if bl.is_empty() || br.is_empty() {
+        return None;
+    }
+    let near = |x: DVec3, s: &[DVec3]| {
+        s.iter()
+            .map(|p| (*p - x).length())
+            .fold(f64::INFINITY, f64::min)
+    };
+    (0..mesh.vertex_count())
+        .filter(|&u| mb.parts14[u] == TORSO && (mesh.positions[u] - x0).length() <= r)
+        .map(|u| {
+            let x = mesh.positions[u];
+            (
+                u as u32,
+                near(x, &bl) + near(x, &br) + 0.5 * (x - x0).dot(mb.up),
+            )
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
+        .map(|b| b.0)
+}
+
+/// The vertex nearest `x0`, within `r`, on the boundary between segments `a` and `b`
+/// (`parts14`: a vertex of one with an edge neighbour in the other); `None` when there is none.
+pub fn nearest_on_boundary(
+    neighbours: &[Vec<u32>],
+    parts14: &[i32],
+    mesh: &Mesh,
+    x0: DVec3,
+    r: f64,
+    (a, b): (i32, i32),
+) -> Option<u32> {
+    let touches =
+        |u: usize, other: i32| neighbours[u].iter().any(|&w| parts14[w as usize] == other);
+    (0..mesh.vertex_count())
+        .filter(|&u| (parts14[u] == a && touches(u, b)) || (parts14[u] == b && touches(u, a)))
+        .map(|u| (u as u32, (mesh.positions[u] - x0).length()))
+        .filter(|x| x.1 <= r)
+        .min_by(|p, q| p.1.total_cmp(&q.1).then(p.0.cmp(&q.0)))
+        .map(|x| x.0)
 }
 
 /// The edge descriptor of paper 003 Eq. 3: `[‖a − b‖, a − b]` of two aligned canonical
@@ -1044,13 +1143,15 @@ impl Mrf {
     }
 
     /// Where landmark `i`, placed at working vertex `v`, goes by its catalog definition when
-    /// it is extremal ([`EXTREMAL`]: head top, fingertips, toes): the
+    /// it is extremal ([`EXTREMAL`]: head top, fingertips, toes; the crotch by
+    /// [`between_the_legs`]): the
     /// vertex within [`MrfSettings::extremal_radius`] on the part its definition names (head,
     /// hand, foot) and on its side that is furthest out by the definition's height function;
     /// `v` otherwise.
     pub fn extremal(
         &self,
         ctx: &crate::phds::rules::Context<'_>,
+        neighbours: &[Vec<u32>],
         mb: &MrfBody,
         i: usize,
         v: u32,
@@ -1081,6 +1182,11 @@ impl Mrf {
             };
             part && sided && (mesh.positions[u] - x0).length() <= r
         };
+        if name == "crotch" {
+            if let Some(u) = between_the_legs(neighbours, mb, mesh, x0, r) {
+                return u;
+            }
+        }
         let mut best = (v, ctx.height(name, x0).unwrap_or(f64::NEG_INFINITY));
         for u in (0..mesh.vertex_count()).filter(|&u| ok(u)) {
             if let Some(h) = ctx.height(name, mesh.positions[u]) {
@@ -1090,6 +1196,44 @@ impl Mrf {
             }
         }
         best.0
+    }
+
+    /// Where landmark `i`, placed at working vertex `v`, goes when its definition puts it on
+    /// the boundary between two segments ([`JUNCTIONS`]: the elbow between upper arm and
+    /// forearm, …): the nearest vertex of that boundary on its side, when within
+    /// [`MrfSettings::junction_radius`]; `v` otherwise. The network keeps the position around
+    /// the limb, the boundary fixes the position along it.
+    pub fn junction(
+        &self,
+        neighbours: &[Vec<u32>],
+        mb: &MrfBody,
+        i: usize,
+        v: u32,
+        mesh: &Mesh,
+    ) -> u32 {
+        let name = self.names[i].as_str();
+        if self.settings.junction_radius <= 0.0 {
+            return v;
+        }
+        let Some(&(_, a, b)) = JUNCTIONS
+            .iter()
+            .find(|j| j.0 == crate::heatkp::base_name(name))
+        else {
+            return v;
+        };
+        let right = i32::from(matches!(
+            catalog::landmark(name).map(|d| d.side),
+            Some(catalog::Side::Right)
+        ));
+        nearest_on_boundary(
+            neighbours,
+            &mb.parts14,
+            mesh,
+            mesh.positions[v as usize],
+            self.settings.junction_radius * mb.diameter,
+            (a + right, b + right),
+        )
+        .unwrap_or(v)
     }
 
     /// Prediction on a prepared body whose options serve this model.
@@ -1113,7 +1257,8 @@ impl Mrf {
         let back = body.back_map();
         let mut landmarks = Vec::new();
         for (i, name) in self.landmark_names().into_iter().enumerate() {
-            let v = self.extremal(&ctx, &mb, i, inf.vertex[i], mesh);
+            let v = self.extremal(&ctx, body.neighbours(), &mb, i, inf.vertex[i], mesh);
+            let v = self.junction(body.neighbours(), &mb, i, v, mesh);
             let mut x = mesh.positions[v as usize];
             if self.settings.refine && selection.includes(name) {
                 x = ctx.refine(name, x).unwrap_or(x);
@@ -1258,6 +1403,88 @@ mod tests {
             flip(flip(DVec3::new(1.0, 2.0, 3.0), 6), 6),
             DVec3::new(1.0, 2.0, 3.0)
         );
+    }
+
+    /// A flat 9 × 9 grid (x right, y up) labelled like the bottom of a torso: torso above
+    /// `y = 0.5`, the left thigh below it on the left, the right thigh on the right.
+    fn hips() -> (Mesh, Vec<i32>, Vec<Vec<u32>>) {
+        let m = bodymark_mesh::shapes::grid(9, 9, 1.0, 1.0);
+        let parts: Vec<i32> = m
+            .positions
+            .iter()
+            .map(|p| {
+                if p.y > 0.5 {
+                    1
+                } else if p.x < 0.45 {
+                    8
+                } else if p.x > 0.55 {
+                    9
+                } else {
+                    -1
+                }
+            })
+            .collect();
+        let nb = bodymark_mesh::topology::vertex_neighbours(&m.faces, m.vertex_count());
+        (m, parts, nb)
+    }
+
+    #[test]
+    fn the_crotch_is_between_the_legs_and_a_junction_on_its_boundary() {
+        let (m, parts, nb) = hips();
+        let mb = MrfBody {
+            canon: m.positions.clone(),
+            parts14: parts.clone(),
+            lateral: m.positions.iter().map(|p| p.x - 0.5).collect(),
+            up: DVec3::Y,
+            diameter: 2.0,
+            sites: Vec::new(),
+            canonical_s: 0.0,
+        };
+        // Started at the torso's top-left corner, within reach of everything.
+        let start = DVec3::new(0.0, 1.0, 0.0);
+        let u = between_the_legs(&nb, &mb, &m, start, 2.0).unwrap();
+        let x = m.positions[u as usize];
+        // The lowest torso row, in the middle between the two thighs.
+        assert!(
+            (x.y - 0.625).abs() < 1e-9 && (x.x - 0.5).abs() < 0.13,
+            "{x:?}"
+        );
+        // With a tiny radius only `start` itself is in reach.
+        let v = between_the_legs(&nb, &mb, &m, start, 1e-6).unwrap();
+        assert_eq!(m.positions[v as usize], start);
+        // Without a right thigh there is no crotch.
+        let mut one = mb.clone();
+        one.parts14 = parts.iter().map(|&p| if p == 9 { -1 } else { p }).collect();
+        assert!(between_the_legs(&nb, &one, &m, start, 2.0).is_none());
+        // The torso/left-thigh boundary nearest a point on the thigh.
+        let b =
+            nearest_on_boundary(&nb, &parts, &m, DVec3::new(0.1, 0.0, 0.0), 2.0, (1, 8)).unwrap();
+        let xb = m.positions[b as usize];
+        assert!(
+            (xb.y - 0.5).abs() < 0.13 && xb.x < 0.45 && xb.x < 0.2,
+            "{xb:?}"
+        );
+        assert!(
+            nearest_on_boundary(&nb, &parts, &m, DVec3::new(0.1, 0.0, 0.0), 0.1, (1, 8)).is_none()
+        );
+        assert!(nearest_on_boundary(&nb, &parts, &m, DVec3::ZERO, 2.0, (8, 9)).is_none());
+    }
+
+    #[test]
+    fn farthest_points_spread_and_are_deterministic() {
+        let m = bodymark_mesh::shapes::grid(11, 11, 1.0, 1.0);
+        let s = farthest_points(&m.positions, 4);
+        assert_eq!(s, farthest_points(&m.positions, 4));
+        // The four corners of the square.
+        for v in &s {
+            let p = m.positions[*v as usize];
+            assert!(
+                (p.x == 0.0 || p.x == 1.0) && (p.y == 0.0 || p.y == 1.0),
+                "{p:?}"
+            );
+        }
+        assert_eq!(farthest_points(&m.positions, 500).len(), m.vertex_count());
+        assert!(farthest_points(&[], 3).is_empty());
     }
 
     #[test]
