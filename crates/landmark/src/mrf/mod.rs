@@ -269,6 +269,13 @@ pub const JUNCTIONS: [(&str, i32, i32); 4] = [
     ("knee_inner", 8, 10),
 ];
 
+/// The heels' search radius (fraction of the diameter) for their extremity, "the most
+/// posterior point of the foot" ([`Mrf::extremal`]): at the [`EXTREMAL`] landmarks' 0.06 it
+/// made them worse (19–21 → 32 mm on val31); at 0.015, heels 15.5/19.5 → 14.6/19.4 mm on val31
+/// and 0.0236/0.0146 → 0.0209/0.0133 of the diameter on SHREC'07 (18 bodies); at 0.03 SHREC'07
+/// was better (0.0182/0.0115) and val31 worse (25.4/24.6 mm).
+pub const HEEL_RADIUS: f64 = 0.015;
+
 /// The plane a landmark's candidates are searched in (paper 003 §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Projection {
@@ -531,25 +538,44 @@ pub fn between_the_legs(
         .map(|b| b.0)
 }
 
+/// The vertices on the boundary between segments `a` and `b` (`parts14`): a vertex of one
+/// with an edge neighbour in the other, in index order.
+pub fn boundary_vertices(neighbours: &[Vec<u32>], parts14: &[i32], (a, b): (i32, i32)) -> Vec<u32> {
+    let touches =
+        |u: usize, other: i32| neighbours[u].iter().any(|&w| parts14[w as usize] == other);
+    (0..parts14.len().min(neighbours.len()))
+        .filter(|&u| (parts14[u] == a && touches(u, b)) || (parts14[u] == b && touches(u, a)))
+        .map(|u| u as u32)
+        .collect()
+}
+
+/// The vertex of `set` nearest `x0` within `r` (the lowest index on ties), if any.
+fn nearest_of(set: &[u32], mesh: &Mesh, x0: DVec3, r: f64) -> Option<u32> {
+    set.iter()
+        .map(|&u| (u, (mesh.positions[u as usize] - x0).length()))
+        .filter(|x| x.1 <= r)
+        .min_by(|p, q| p.1.total_cmp(&q.1).then(p.0.cmp(&q.0)))
+        .map(|x| x.0)
+}
+
 /// The vertex nearest `x0`, within `r`, on the boundary between segments `a` and `b`
-/// (`parts14`: a vertex of one with an edge neighbour in the other); `None` when there is none.
+/// ([`boundary_vertices`]); `None` when there is none.
 pub fn nearest_on_boundary(
     neighbours: &[Vec<u32>],
     parts14: &[i32],
     mesh: &Mesh,
     x0: DVec3,
     r: f64,
-    (a, b): (i32, i32),
+    ab: (i32, i32),
 ) -> Option<u32> {
-    let touches =
-        |u: usize, other: i32| neighbours[u].iter().any(|&w| parts14[w as usize] == other);
-    (0..mesh.vertex_count())
-        .filter(|&u| (parts14[u] == a && touches(u, b)) || (parts14[u] == b && touches(u, a)))
-        .map(|u| (u as u32, (mesh.positions[u] - x0).length()))
-        .filter(|x| x.1 <= r)
-        .min_by(|p, q| p.1.total_cmp(&q.1).then(p.0.cmp(&q.0)))
-        .map(|x| x.0)
+    nearest_of(&boundary_vertices(neighbours, parts14, ab), mesh, x0, r)
 }
+
+/// How far (fraction of the diameter) along the upper arm / forearm boundary an elbow moves
+/// to its most lateral point ([`Mrf::junction`]). Measured on val31 and SHREC'07 (18 bodies):
+/// elbows 48.1/51.3 → 44.4/43.5 mm, SHREC'07 0.0398/0.0459 → 0.0365/0.0399 of the diameter
+/// (0.06: 47.0/42.6 mm, 0.0366/0.0422).
+pub const ELBOW_RING: f64 = 0.03;
 
 /// The edge descriptor of paper 003 Eq. 3: `[‖a − b‖, a − b]` of two aligned canonical
 /// positions.
@@ -1143,8 +1169,8 @@ impl Mrf {
     }
 
     /// Where landmark `i`, placed at working vertex `v`, goes by its catalog definition when
-    /// it is extremal ([`EXTREMAL`]: head top, fingertips, toes; the crotch by
-    /// [`between_the_legs`]): the
+    /// it is extremal ([`EXTREMAL`]: head top, fingertips, toes, and the heels within
+    /// [`HEEL_RADIUS`]; the crotch by [`between_the_legs`]): the
     /// vertex within [`MrfSettings::extremal_radius`] on the part its definition names (head,
     /// hand, foot) and on its side that is furthest out by the definition's height function;
     /// `v` otherwise.
@@ -1158,12 +1184,17 @@ impl Mrf {
         mesh: &Mesh,
     ) -> u32 {
         let name = self.names[i].as_str();
-        if self.settings.extremal_radius <= 0.0 || !EXTREMAL.contains(&name) {
+        let heel = name.starts_with("heel_");
+        if self.settings.extremal_radius <= 0.0 || !(EXTREMAL.contains(&name) || heel) {
             return v;
         }
         let want = catalog::landmark(name).map(|d| d.side);
         let x0 = mesh.positions[v as usize];
-        let r = self.settings.extremal_radius * mb.diameter;
+        let r = if heel {
+            HEEL_RADIUS
+        } else {
+            self.settings.extremal_radius
+        } * mb.diameter;
         // The part the definition names (`parts8`: head, hand, foot).
         let own: &[i32] = match crate::heatkp::base_name(name) {
             "head_top" => &[0],
@@ -1205,6 +1236,7 @@ impl Mrf {
     /// the limb, the boundary fixes the position along it.
     pub fn junction(
         &self,
+        ctx: &crate::phds::rules::Context<'_>,
         neighbours: &[Vec<u32>],
         mb: &MrfBody,
         i: usize,
@@ -1215,25 +1247,32 @@ impl Mrf {
         if self.settings.junction_radius <= 0.0 {
             return v;
         }
-        let Some(&(_, a, b)) = JUNCTIONS
-            .iter()
-            .find(|j| j.0 == crate::heatkp::base_name(name))
-        else {
+        let base = crate::heatkp::base_name(name);
+        let Some(&(_, a, b)) = JUNCTIONS.iter().find(|j| j.0 == base) else {
             return v;
         };
         let right = i32::from(matches!(
             catalog::landmark(name).map(|d| d.side),
             Some(catalog::Side::Right)
         ));
-        nearest_on_boundary(
-            neighbours,
-            &mb.parts14,
-            mesh,
-            mesh.positions[v as usize],
-            self.settings.junction_radius * mb.diameter,
-            (a + right, b + right),
-        )
-        .unwrap_or(v)
+        let ring = boundary_vertices(neighbours, &mb.parts14, (a + right, b + right));
+        let x0 = mesh.positions[v as usize];
+        let Some(u) = nearest_of(&ring, mesh, x0, self.settings.junction_radius * mb.diameter)
+        else {
+            return v;
+        };
+        if base != "elbow" {
+            return u;
+        }
+        // The elbow is the outside of the ring: the most lateral point across the upper arm's
+        // axis (the `phds` rule), searched along the ring near the snapped vertex.
+        let xu = mesh.positions[u as usize];
+        let reach = ELBOW_RING * mb.diameter;
+        ring.iter()
+            .filter(|&&w| (mesh.positions[w as usize] - xu).length() <= reach)
+            .filter_map(|&w| ctx.height(name, mesh.positions[w as usize]).map(|h| (w, h)))
+            .max_by(|p, q| p.1.total_cmp(&q.1).then(q.0.cmp(&p.0)))
+            .map_or(u, |x| x.0)
     }
 
     /// Prediction on a prepared body whose options serve this model.
@@ -1258,7 +1297,7 @@ impl Mrf {
         let mut landmarks = Vec::new();
         for (i, name) in self.landmark_names().into_iter().enumerate() {
             let v = self.extremal(&ctx, body.neighbours(), &mb, i, inf.vertex[i], mesh);
-            let v = self.junction(body.neighbours(), &mb, i, v, mesh);
+            let v = self.junction(&ctx, body.neighbours(), &mb, i, v, mesh);
             let mut x = mesh.positions[v as usize];
             if self.settings.refine && selection.includes(name) {
                 x = ctx.refine(name, x).unwrap_or(x);
