@@ -22,8 +22,12 @@
 //!   `seed8` gives the paper's network;
 //! * candidates only on the body parts where the landmark's training positions lie (the
 //!   segmenter's parts; learned), each landmark's confidence the marginal probability near its
-//!   MAP vertex (sum-product on the same tree), and the catalog's refinement rules after it;
-//! * the descriptor is computed only at candidate vertices.
+//!   MAP vertex (sum-product on the same tree);
+//! * the descriptor is computed only at farthest-point candidate sites, and each MAP site is
+//!   polished to the best working vertex near it ([`Mrf::polish`]);
+//! * landmarks defined by an extremity or a segment boundary are then moved by their catalog
+//!   definition ([`Mrf::extremal`], [`between_the_legs`], [`Mrf::junction`]), and the
+//!   catalog's refinement rules follow.
 //!
 //! The scan is prepared once ([`crate::PreparedBody`], shared with the other methods); the
 //! canonical form and the descriptors are this method's own.
