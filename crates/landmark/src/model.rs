@@ -82,6 +82,31 @@ impl ModelFile {
         }
     }
 
+    /// A model for `method` whose header records `settings` (serialised to JSON): what every
+    /// method's [`crate::Landmarker::to_model`] writes.
+    ///
+    /// # Errors
+    /// [`Error::Other`] when the settings do not serialise.
+    pub fn with_settings<S: serde::Serialize>(
+        method: &str,
+        method_version: u32,
+        landmarks: &[&str],
+        training: TrainingSummary,
+        settings: &S,
+        payload: Vec<u8>,
+    ) -> Result<ModelFile> {
+        let settings = serde_json::to_value(settings)
+            .map_err(|e| Error::Other(format!("encoding settings: {e}")))?;
+        Ok(ModelFile::new(
+            method,
+            method_version,
+            landmarks,
+            training,
+            settings,
+            payload,
+        ))
+    }
+
     /// Encode to bytes.
     pub fn to_bytes(&self) -> Vec<u8> {
         let header = serde_json::to_vec(&self.header).expect("header serialises");
@@ -198,6 +223,33 @@ pub fn decode_payload<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T>
         path: "<model>".into(),
         message: format!("corrupt or incompatible model payload: {e}"),
     })
+}
+
+/// A model embedded in the binary, decoded once per process into `cache` and cloned on each
+/// call: what every method's built-in model (`builtin`) does. `name` labels the bytes in
+/// errors (`<embedded NAME>`).
+///
+/// # Errors
+/// [`Error::Model`] if the bytes do not decode (a build problem).
+pub fn embedded<T: Clone + Send + Sync>(
+    cache: &'static std::sync::OnceLock<std::result::Result<T, String>>,
+    bytes: &[u8],
+    name: &str,
+    decode: fn(&ModelFile) -> Result<T>,
+) -> Result<T> {
+    let origin = format!("<embedded {name}>");
+    let r = cache.get_or_init(|| {
+        ModelFile::from_bytes(bytes, Path::new(&origin))
+            .and_then(|m| decode(&m))
+            .map_err(|e| e.to_string())
+    });
+    match r {
+        Ok(m) => Ok(m.clone()),
+        Err(message) => Err(Error::Model {
+            path: origin.into(),
+            message: message.clone(),
+        }),
+    }
 }
 
 #[cfg(test)]

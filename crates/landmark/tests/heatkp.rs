@@ -10,17 +10,9 @@ use bodymark_landmark::heatkp::points::{adf_scales, salient_points};
 use bodymark_landmark::{PrepareOptions, PreparedBody, TrainOptions};
 use bodymark_mesh::{shapes, topology, DVec3, Mesh};
 use bodymark_spectral::LaplaceBeltrami;
-use bodymark_synth::{AssetPaths, BodyModel, Generator, PoseFamily, SynthOptions};
-use std::sync::OnceLock;
+mod common;
 
-fn model() -> Option<&'static BodyModel> {
-    static M: OnceLock<Option<BodyModel>> = OnceLock::new();
-    M.get_or_init(|| {
-        let a = AssetPaths::for_tests()?;
-        Some(BodyModel::load(&a).expect("the body assets load"))
-    })
-    .as_ref()
-}
+use common::{generator, model, stature};
 
 /// The five protrusion directions of the star body: head, two hands, two feet.
 fn tips() -> [DVec3; 5] {
@@ -156,17 +148,6 @@ fn knn_matches_scikit_learn() {
     assert!(agree * 100 >= 95 * test.len(), "{agree} of {}", test.len());
 }
 
-fn generator(model: &BodyModel) -> Generator<'_> {
-    Generator::new(
-        model,
-        SynthOptions {
-            vertices: Some(2048),
-            poses: vec![PoseFamily::APose],
-            ..SynthOptions::default()
-        },
-    )
-}
-
 #[test]
 fn trains_through_the_registry_and_names_extremities_on_their_side() {
     let Some(model) = model() else {
@@ -255,15 +236,7 @@ fn the_built_in_model_is_precise_and_shares_the_preparation_with_phds() {
         // about 5.5% of the stature; Euclidean error bounds the geodesic one from below, so
         // this is a looser check than the acceptance's.
         // The body's largest extent (its stature in an A pose, whatever the up axis).
-        let stature = (0..3)
-            .map(|k| {
-                let c = s.mesh.positions.iter().map(|p| p.to_array()[k]);
-                let (lo, hi) = c.fold((f64::INFINITY, f64::NEG_INFINITY), |m, z| {
-                    (m.0.min(z), m.1.max(z))
-                });
-                hi - lo
-            })
-            .fold(0.0, f64::max);
+        let stature = stature(&s.mesh);
         for d in &shared.landmarks {
             let t = s.landmarks.iter().find(|t| t.0 == d.name).unwrap().2;
             returned += 1;

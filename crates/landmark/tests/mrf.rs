@@ -8,17 +8,9 @@ use bodymark_landmark::mrf::{align_signs, flip};
 use bodymark_landmark::{PreparedBody, TrainOptions};
 use bodymark_mesh::{shapes, DVec3};
 use bodymark_spectral::mds::{canonical_form, CanonicalOptions};
-use bodymark_synth::{AssetPaths, BodyModel, Generator, PoseFamily, SynthOptions};
-use std::sync::OnceLock;
+mod common;
 
-fn model() -> Option<&'static BodyModel> {
-    static M: OnceLock<Option<BodyModel>> = OnceLock::new();
-    M.get_or_init(|| {
-        let a = AssetPaths::for_tests()?;
-        Some(BodyModel::load(&a).expect("the body assets load"))
-    })
-    .as_ref()
-}
+use common::{generator, model, stature};
 
 #[test]
 fn canonical_forms_of_isometric_shapes_agree_after_the_sign_alignment() {
@@ -69,23 +61,6 @@ fn canonical_forms_of_isometric_shapes_agree_after_the_sign_alignment() {
         / a.vertex_count() as f64)
         .sqrt();
     assert!(signs[0] != signs[1] || raw < 0.03, "raw rms {raw}");
-}
-
-fn generator(model: &BodyModel) -> Generator<'_> {
-    Generator::new(
-        model,
-        SynthOptions {
-            vertices: Some(2048),
-            poses: vec![PoseFamily::APose],
-            ..SynthOptions::default()
-        },
-    )
-}
-
-/// The body's largest extent (its stature in an A pose, whatever the up axis).
-fn stature(mesh: &bodymark_mesh::Mesh) -> f64 {
-    let e = mesh.bounding_box().unwrap().extent();
-    e.x.max(e.y).max(e.z)
 }
 
 #[test]

@@ -68,18 +68,8 @@ pub static DEFAULT_MODEL: &[u8] = include_bytes!("../../models/heatkp-default.bm
 pub fn builtin() -> Result<Box<dyn Landmarker>> {
     static CACHE: std::sync::OnceLock<std::result::Result<HeatKp, String>> =
         std::sync::OnceLock::new();
-    let r = CACHE.get_or_init(|| {
-        ModelFile::from_bytes(DEFAULT_MODEL, std::path::Path::new("<embedded heatkp>"))
-            .and_then(|m| HeatKp::from_model(&m))
-            .map_err(|e| e.to_string())
-    });
-    match r {
-        Ok(h) => Ok(Box::new(h.clone())),
-        Err(m) => Err(Error::Model {
-            path: "<embedded heatkp>".into(),
-            message: m.clone(),
-        }),
-    }
+    crate::model::embedded(&CACHE, DEFAULT_MODEL, "heatkp", HeatKp::from_model)
+        .map(|m| Box::new(m) as Box<dyn Landmarker>)
 }
 
 /// Train `heatkp` (the registry's `train`).
@@ -1223,16 +1213,14 @@ impl Landmarker for HeatKp {
     fn to_model(&self) -> Result<ModelFile> {
         let payload = encode_payload(self)?;
         let names = self.landmarks();
-        let settings = serde_json::to_value(&self.settings)
-            .map_err(|e| Error::Other(format!("encoding settings: {e}")))?;
-        Ok(ModelFile::new(
+        ModelFile::with_settings(
             METHOD,
             METHOD_VERSION,
             &names,
             self.training.clone(),
-            settings,
+            &self.settings,
             payload,
-        ))
+        )
     }
 }
 

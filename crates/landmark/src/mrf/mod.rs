@@ -74,18 +74,8 @@ pub static DEFAULT_MODEL: &[u8] = include_bytes!("../../models/mrf-default.bmmod
 pub fn builtin() -> Result<Box<dyn Landmarker>> {
     static CACHE: std::sync::OnceLock<std::result::Result<Mrf, String>> =
         std::sync::OnceLock::new();
-    let r = CACHE.get_or_init(|| {
-        ModelFile::from_bytes(DEFAULT_MODEL, std::path::Path::new("<embedded mrf>"))
-            .and_then(|m| Mrf::from_model(&m))
-            .map_err(|e| e.to_string())
-    });
-    match r {
-        Ok(h) => Ok(Box::new(h.clone())),
-        Err(m) => Err(Error::Model {
-            path: "<embedded mrf>".into(),
-            message: m.clone(),
-        }),
-    }
+    crate::model::embedded(&CACHE, DEFAULT_MODEL, "mrf", Mrf::from_model)
+        .map(|m| Box::new(m) as Box<dyn Landmarker>)
 }
 
 /// Train `mrf` (the registry's `train`).
@@ -246,17 +236,24 @@ impl MrfSettings {
 }
 
 /// The landmarks moved to the point furthest out by their definition near the network's
-/// choice ([`Mrf::extremal`]). Measured on held-out synthetic bodies (val31, 40 bodies): the
-/// fingertips went from 58–62 to 19–26 mm mean error, the toes from 33–37 to 18–30, the crotch
-/// from 60 to 50; the heels (19–21 → 32 mm) and the elbows (50–53 → 80–85) got worse, so
-/// they are not among them.
-pub const EXTREMAL: [&str; 6] = [
-    "head_top",
-    "crotch",
-    "fingertip_l",
-    "fingertip_r",
-    "toe_l",
-    "toe_r",
+/// choice ([`Mrf::extremal`]): name, the `parts8` labels its definition names (head, torso,
+/// hand, foot), and its search radius as a fraction of the diameter (`None`:
+/// [`MrfSettings::extremal_radius`]). Measured on held-out synthetic bodies (val31, 40 bodies):
+/// the fingertips went from 58–62 to 19–26 mm mean error, the toes from 33–37 to 18–30, the
+/// crotch from 60 to 50 (then to 32 by [`between_the_legs`]); the elbows got worse (50–53 →
+/// 80–85), so they are not among them. The heels' "most posterior point of the foot" made them
+/// worse at the others' 0.06 (19–21 → 32 mm); at 0.015, heels 15.5/19.5 → 14.6/19.4 mm on val31
+/// and 0.0236/0.0146 → 0.0209/0.0133 of the diameter on SHREC'07 (18 bodies); at 0.03 SHREC'07
+/// was better (0.0182/0.0115) and val31 worse (25.4/24.6 mm).
+pub const EXTREMAL: [(&str, &[i32], Option<f64>); 8] = [
+    ("head_top", &[0], None),
+    ("crotch", &[1], None),
+    ("fingertip_l", &[4], None),
+    ("fingertip_r", &[4], None),
+    ("toe_l", &[7], None),
+    ("toe_r", &[7], None),
+    ("heel_l", &[7], Some(0.015)),
+    ("heel_r", &[7], Some(0.015)),
 ];
 
 /// Landmarks on the boundary of two segments (`parts14` of the left side; the right side's
@@ -272,13 +269,6 @@ pub const JUNCTIONS: [(&str, i32, i32); 4] = [
     ("wrist", 4, 6),
     ("knee_inner", 8, 10),
 ];
-
-/// The heels' search radius (fraction of the diameter) for their extremity, "the most
-/// posterior point of the foot" ([`Mrf::extremal`]): at the [`EXTREMAL`] landmarks' 0.06 it
-/// made them worse (19–21 → 32 mm on val31); at 0.015, heels 15.5/19.5 → 14.6/19.4 mm on val31
-/// and 0.0236/0.0146 → 0.0209/0.0133 of the diameter on SHREC'07 (18 bodies); at 0.03 SHREC'07
-/// was better (0.0182/0.0115) and val31 worse (25.4/24.6 mm).
-pub const HEEL_RADIUS: f64 = 0.015;
 
 /// The plane a landmark's candidates are searched in (paper 003 §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -430,6 +420,12 @@ impl MrfBody {
             sites: farthest_points(&mesh.positions, settings.sites),
             canonical_s: t.elapsed().as_secs_f64(),
         })
+    }
+
+    /// Whether working vertex `v` is on the body's left: its sided segment's side, else the
+    /// side of the body frame's left axis it is on.
+    pub fn is_left(&self, v: usize) -> bool {
+        crate::heatkp::side_of(self.parts14[v]).unwrap_or(self.lateral[v] > 0.0)
     }
 
     /// The geodesic-circle descriptors (paper 003 §4.1) at `vertices`, radii relative to the
@@ -948,12 +944,12 @@ impl Mrf {
 
     /// The network's log potentials for alignment `s` on candidates `cands`, the descriptors
     /// looked up by `desc(vertex)`.
-    pub fn factors(
+    pub fn factors<'d>(
         &self,
         mb: &MrfBody,
         s: usize,
         cands: &[Vec<u32>],
-        desc: &dyn Fn(u32) -> Option<Vec<f64>>,
+        desc: &dyn Fn(u32) -> Option<&'d [f64]>,
     ) -> Factors {
         let unary = cands
             .iter()
@@ -961,8 +957,8 @@ impl Mrf {
             .map(|(i, c)| {
                 c.iter()
                     .map(|&v| {
-                        desc(v).map_or(-1e9, |d| {
-                            self.settings.node_weight * self.node[i].log_pdf(&d)
+                        desc(v).map_or(-1e9, |d: &[f64]| {
+                            self.settings.node_weight * self.node[i].log_pdf(d)
                         })
                     })
                     .collect()
@@ -1083,24 +1079,24 @@ impl Mrf {
         all.sort_unstable();
         all.dedup();
         let rows = mb.descriptors(mesh, &self.settings, &all)?;
-        let desc = |v: u32| all.binary_search(&v).ok().map(|i| rows[i].clone());
+        let desc = |v: u32| all.binary_search(&v).ok().map(|i| rows[i].as_slice());
         let desc_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let mut alignments = Vec::with_capacity(8);
-        let mut best: Option<(usize, Vec<usize>, f64)> = None;
+        // The best alignment's sign, labels, score and factors (kept for its marginals).
+        let mut best: Option<(usize, Vec<usize>, f64, Factors)> = None;
         for (s, c) in cands.iter().enumerate() {
             let f = self.factors(mb, s, c, &desc);
             let (labels, score) = network::max_product(&f).map_err(Error::Other)?;
             alignments.push(AlignmentScore { sign: s, score });
             if best.as_ref().is_none_or(|b| score > b.2) {
-                best = Some((s, labels, score));
+                best = Some((s, labels, score, f));
             }
         }
-        let (chosen, labels, top) = best.ok_or_else(|| Error::Other("no alignment".into()))?;
+        let (chosen, labels, top, f) = best.ok_or_else(|| Error::Other("no alignment".into()))?;
         let z: f64 = alignments.iter().map(|a| (a.score - top).exp()).sum();
         let alignment_confidence = 1.0 / z.max(1.0);
         let c = &cands[chosen];
-        let f = self.factors(mb, chosen, c, &desc);
         let (marginals, _) = network::sum_product(&f).map_err(Error::Other)?;
         let mut vertex: Vec<u32> = labels.iter().enumerate().map(|(i, &a)| c[i][a]).collect();
         if self.settings.polish {
@@ -1121,9 +1117,7 @@ impl Mrf {
             .collect();
         // Sides: an intrinsic network cannot tell a body from its mirror image; the sided
         // segments (else the frame's left axis) can.
-        let side = |v: u32| {
-            crate::heatkp::side_of(mb.parts14[v as usize]).unwrap_or(mb.lateral[v as usize] > 0.0)
-        };
+        let side = |v: u32| mb.is_left(v as usize);
         let mut swapped_pairs = 0;
         for i in 0..self.names.len() {
             let Some(def) = catalog::landmark(&self.names[i]) else {
@@ -1173,11 +1167,10 @@ impl Mrf {
     }
 
     /// Where landmark `i`, placed at working vertex `v`, goes by its catalog definition when
-    /// it is extremal ([`EXTREMAL`]: head top, fingertips, toes, and the heels within
-    /// [`HEEL_RADIUS`]; the crotch by [`between_the_legs`]): the
-    /// vertex within [`MrfSettings::extremal_radius`] on the part its definition names (head,
-    /// hand, foot) and on its side that is furthest out by the definition's height function;
-    /// `v` otherwise.
+    /// it is extremal ([`EXTREMAL`]: head top, fingertips, toes, heels; the crotch by
+    /// [`between_the_legs`]): the vertex within its radius, on the part its definition names
+    /// and on its side, that is furthest out by the definition's height function; `v`
+    /// otherwise.
     pub fn extremal(
         &self,
         ctx: &crate::phds::rules::Context<'_>,
@@ -1188,28 +1181,19 @@ impl Mrf {
         mesh: &Mesh,
     ) -> u32 {
         let name = self.names[i].as_str();
-        let heel = name.starts_with("heel_");
-        if self.settings.extremal_radius <= 0.0 || !(EXTREMAL.contains(&name) || heel) {
+        let Some(&(_, own, radius)) = EXTREMAL.iter().find(|e| e.0 == name) else {
+            return v;
+        };
+        if self.settings.extremal_radius <= 0.0 {
             return v;
         }
         let want = catalog::landmark(name).map(|d| d.side);
         let x0 = mesh.positions[v as usize];
-        let r = if heel {
-            HEEL_RADIUS
-        } else {
-            self.settings.extremal_radius
-        } * mb.diameter;
-        // The part the definition names (`parts8`: head, hand, foot).
-        let own: &[i32] = match crate::heatkp::base_name(name) {
-            "head_top" => &[0],
-            "crotch" => &[1],
-            "fingertip" => &[4],
-            _ => &[7],
-        };
+        let r = radius.unwrap_or(self.settings.extremal_radius) * mb.diameter;
         let ok = |u: usize| {
             let p14 = mb.parts14[u];
             let part = own.contains(&crate::heatkp::part8_of(p14));
-            let side = crate::heatkp::side_of(p14).unwrap_or(mb.lateral[u] > 0.0);
+            let side = mb.is_left(u);
             let sided = match want {
                 Some(catalog::Side::Left) => side,
                 Some(catalog::Side::Right) => !side,
@@ -1367,16 +1351,14 @@ impl Landmarker for Mrf {
     fn to_model(&self) -> Result<ModelFile> {
         let payload = encode_payload(self)?;
         let names = self.landmarks();
-        let settings = serde_json::to_value(&self.settings)
-            .map_err(|e| Error::Other(format!("encoding settings: {e}")))?;
-        Ok(ModelFile::new(
+        ModelFile::with_settings(
             METHOD,
             METHOD_VERSION,
             &names,
             self.training.clone(),
-            settings,
+            &self.settings,
             payload,
-        ))
+        )
     }
 }
 

@@ -90,18 +90,7 @@ pub fn builtin() -> Result<Box<dyn Landmarker>> {
 pub fn builtin_phds() -> Result<Phds> {
     static CACHE: std::sync::OnceLock<std::result::Result<Phds, String>> =
         std::sync::OnceLock::new();
-    let r = CACHE.get_or_init(|| {
-        ModelFile::from_bytes(DEFAULT_MODEL, std::path::Path::new("<embedded phds>"))
-            .and_then(|m| Phds::from_model(&m))
-            .map_err(|e| e.to_string())
-    });
-    match r {
-        Ok(p) => Ok(p.clone()),
-        Err(m) => Err(Error::Model {
-            path: "<embedded phds>".into(),
-            message: m.clone(),
-        }),
-    }
+    crate::model::embedded(&CACHE, DEFAULT_MODEL, "phds", Phds::from_model)
 }
 
 /// The regressor of one landmark.
@@ -1050,16 +1039,14 @@ impl Landmarker for Phds {
             regressors: self.regressors.clone(),
         })?;
         let names: Vec<&str> = self.regressors.iter().map(|r| r.name.as_str()).collect();
-        let settings = serde_json::to_value(&self.settings)
-            .map_err(|e| Error::Other(format!("encoding settings: {e}")))?;
-        Ok(ModelFile::new(
+        ModelFile::with_settings(
             METHOD,
             METHOD_VERSION,
             &names,
             self.training.clone(),
-            settings,
+            &self.settings,
             payload,
-        ))
+        )
     }
 }
 
