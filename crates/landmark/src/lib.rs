@@ -12,6 +12,7 @@ pub mod baselines;
 pub mod boost;
 mod error;
 pub mod heatkp;
+pub mod kcca;
 pub mod model;
 pub mod mrf;
 pub mod phds;

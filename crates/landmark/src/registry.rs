@@ -32,6 +32,7 @@ pub static METHODS: &[Method] = &[
     crate::scan::SCAN,
     crate::heatkp::HEATKP,
     crate::mrf::MRF,
+    crate::kcca::KCCA,
 ];
 
 /// The names of all methods, comma-separated, for messages.
