@@ -100,10 +100,77 @@ pub fn detect(
     units: Units,
     read_seconds: Option<f64>,
 ) -> anyhow::Result<LandmarkFile> {
-    let mut pred = chosen
+    let pred = chosen
         .landmarker
         .predict(mesh)
         .with_context(|| format!("{label}: landmark detection failed"))?;
+    Ok(finish(pred, mesh, name, chosen, only, units, read_seconds))
+}
+
+/// [`detect`] with several landmarkers on one mesh, the scan prepared once
+/// ([`bodymark_landmark::PreparedBody`]: working mesh, segments, frame, eigenpairs) for every
+/// method whose preparation the shared one serves (the union of their needs at one working
+/// resolution, e.g. `phds,kcca`); a method that needs another resolution, or none, works on
+/// the mesh alone. One result per landmarker, in order: one method's refusal does not stop
+/// the others.
+///
+/// # Errors
+/// Per landmarker, as [`detect`]; the shared preparation's failure is every sharing method's.
+pub fn detect_many(
+    mesh: &Mesh,
+    name: &str,
+    label: &str,
+    chosen: &[Chosen],
+    only: Option<&[&'static str]>,
+    units: Units,
+    read_seconds: Option<f64>,
+) -> Vec<anyhow::Result<LandmarkFile>> {
+    // The union of the preparations at the first method's working resolution.
+    let mut shared: Option<bodymark_landmark::PrepareOptions> = None;
+    for c in chosen {
+        if let Some(p) = c.landmarker.preparation() {
+            shared = match shared {
+                None => Some(p),
+                Some(s) => Some(s.union(&p).unwrap_or(s)),
+            };
+        }
+    }
+    let body = shared.map(|opts| bodymark_landmark::PreparedBody::new(mesh, opts));
+    chosen
+        .iter()
+        .map(|c| {
+            let serves = match (&body, c.landmarker.preparation()) {
+                (Some(Ok(b)), Some(need)) => b.options.serves(&need).then_some(b),
+                _ => None,
+            };
+            let pred = match (serves, &body, c.landmarker.preparation()) {
+                (Some(b), _, _) => c.landmarker.predict_prepared(b),
+                (None, Some(Err(e)), Some(need)) if shared.is_some_and(|s| s.serves(&need)) => {
+                    Err(bodymark_landmark::Error::Input(e.to_string()))
+                }
+                _ => c.landmarker.predict(mesh),
+            }
+            .with_context(|| {
+                format!(
+                    "{label}: landmark detection failed ({})",
+                    c.landmarker.method()
+                )
+            })?;
+            Ok(finish(pred, mesh, name, c, only, units, read_seconds))
+        })
+        .collect()
+}
+
+/// A prediction as its `.landmarks.json` document (see [`detect`]).
+fn finish(
+    mut pred: bodymark_landmark::Prediction,
+    mesh: &Mesh,
+    name: &str,
+    chosen: &Chosen,
+    only: Option<&[&'static str]>,
+    units: Units,
+    read_seconds: Option<f64>,
+) -> LandmarkFile {
     if let Some(only) = only {
         pred.landmarks.retain(|d| only.contains(&d.name));
     }
@@ -132,5 +199,5 @@ pub fn detect(
     }
     file.extra
         .insert("bodymark_version".into(), serde_json::json!(crate::VERSION));
-    Ok(file)
+    file
 }

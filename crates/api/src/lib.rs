@@ -14,7 +14,7 @@ pub mod segment;
 pub mod units;
 pub mod view;
 
-pub use detect::{choose, detect, Chosen};
+pub use detect::{choose, detect, detect_many, Chosen};
 pub use units::units_for;
 
 /// The version every document records as `bodymark_version`.

@@ -141,3 +141,51 @@ fn main_job_on_the_example_body_and_bad_inputs() {
     let o = bodymark(&["detect", "hand.ply"], d);
     assert_error_or_low_confidence(&o, &d.join("hand.landmarks.json"), "hand");
 }
+
+#[test]
+fn several_methods_share_one_preparation_and_each_writes_its_own_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(example_body(), d.join("body.ply")).unwrap();
+    let o = bodymark(&["detect", "body.ply", "--method", "phds,kcca", "-q"], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let phds = read_landmarks(&d.join("body.phds.landmarks.json"));
+    let kcca = read_landmarks(&d.join("body.kcca.landmarks.json"));
+    assert_eq!(phds.extra["method"], "phds");
+    assert_eq!(kcca.extra["method"], "kcca");
+    assert_eq!(phds.landmarks.len(), 44);
+    assert_eq!(kcca.landmarks.len(), 44);
+    assert!(!d.join("body.landmarks.json").exists());
+    // The same landmarks as each method alone (the shared preparation changes nothing).
+    for (m, shared) in [("phds", &phds), ("kcca", &kcca)] {
+        let out = format!("{m}.json");
+        let o = bodymark(&["detect", "body.ply", "--method", m, "-o", &out, "-q"], d);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let alone = read_landmarks(&d.join(&out));
+        assert_eq!(alone.landmarks, shared.landmarks, "{m}");
+    }
+    // Outputs are not replaced without --force, and the errors are clear.
+    let o = bodymark(&["detect", "body.ply", "--method", "phds,kcca"], d);
+    assert_clean_failure(&o, "existing outputs");
+    let o = bodymark(
+        &["detect", "body.ply", "--method", "kcca,kcca", "--force"],
+        d,
+    );
+    assert_clean_failure(&o, "a method twice");
+    let o = bodymark(
+        &[
+            "detect",
+            "body.ply",
+            "--method",
+            "phds,kcca",
+            "--render",
+            "b.png",
+            "--force",
+        ],
+        d,
+    );
+    assert_clean_failure(&o, "--render with several methods");
+    let o = bodymark(&["detect", ".", "--method", "phds,kcca", "--out", "p"], d);
+    assert_clean_failure(&o, "several methods on a directory");
+    assert!(stderr(&o).contains("once per method"), "{}", stderr(&o));
+}

@@ -80,7 +80,10 @@ pub struct Args {
     /// Also draw the mesh with its landmarks into this PNG (one mesh only).
     #[arg(long, value_name = "OUT.png")]
     pub render: Option<PathBuf>,
-    /// Use this method's built-in model (see `bodymark methods`).
+    /// Use this method's built-in model (see `bodymark methods`). For one mesh, several
+    /// comma-separated methods (`phds,kcca`) share one preparation of the scan (working mesh,
+    /// segments, frame, eigenpairs) and each writes its own file, named with the method
+    /// (MESH_STEM.phds.landmarks.json, …).
     #[arg(long, value_name = "M", conflicts_with = "model")]
     pub method: Option<String>,
     /// Use a model trained with `bodymark train`.
@@ -306,6 +309,9 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
                 .with_file_name(format!("{stem}.{}", format.suffix()))
         }
     };
+    if let Some(methods) = args.method.as_deref().filter(|m| m.contains(',')) {
+        return run_several(&args, methods, &out, format, only.as_deref(), units, g);
+    }
     let chosen = choose(args.model.as_deref(), args.method.as_deref(), g)?;
     // Fail before the (possibly long) detection when an output cannot be written.
     check_output(&out, args.force, &args.input)?;
@@ -363,6 +369,91 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     }
     if !g.quiet {
         print_summary(&det.file, &chosen.source, det.seconds, &out)?;
+    }
+    Ok(())
+}
+
+/// `out` with `.METHOD` before its format suffix (`scan.landmarks.json` →
+/// `scan.kcca.landmarks.json`; a name without a known suffix gets `.METHOD` appended).
+fn with_method(out: &Path, method: &str, format: Format) -> PathBuf {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let suffix = format!(".{}", format.suffix());
+    let new = match name.strip_suffix(&suffix) {
+        Some(stem) => format!("{stem}.{method}{suffix}"),
+        None => format!("{name}.{method}"),
+    };
+    out.with_file_name(new)
+}
+
+/// Several methods on one mesh (`--method phds,kcca`): the scan is read and prepared once
+/// (`bodymark_api::detect_many`) and each method's landmarks go to their own file, named
+/// with the method (`scan.phds.landmarks.json`, `scan.kcca.landmarks.json`). A method that
+/// refuses the mesh is reported and the others are still written.
+#[allow(clippy::too_many_arguments)]
+fn run_several(
+    args: &Args,
+    methods: &str,
+    out: &Path,
+    format: Format,
+    only: Option<&[&'static str]>,
+    units: Units,
+    g: &Global,
+) -> anyhow::Result<()> {
+    if args.render.is_some() {
+        bail!("--render draws one method's landmarks: give one --method with it");
+    }
+    let names: Vec<&str> = methods
+        .split(',')
+        .map(str::trim)
+        .filter(|m| !m.is_empty())
+        .collect();
+    let mut seen = std::collections::BTreeSet::new();
+    if let Some(dup) = names.iter().find(|m| !seen.insert(**m)) {
+        bail!("--method names '{dup}' twice");
+    }
+    let chosen: Vec<Chosen> = names
+        .iter()
+        .map(|m| choose(None, Some(m), g))
+        .collect::<anyhow::Result<_>>()?;
+    let outs: Vec<PathBuf> = names.iter().map(|m| with_method(out, m, format)).collect();
+    for o in &outs {
+        check_output(o, args.force, &args.input)?;
+    }
+    let t0 = Instant::now();
+    let mesh = bodymark_mesh::io::read(&args.input)?;
+    let read_s = t0.elapsed().as_secs_f64();
+    let name = args
+        .input
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let label = args.input.display().to_string();
+    let results =
+        bodymark_api::detect_many(&mesh, &name, &label, &chosen, only, units, Some(read_s));
+    let seconds = t0.elapsed().as_secs_f64();
+    let mut failed = Vec::new();
+    for ((r, o), c) in results.into_iter().zip(&outs).zip(&chosen) {
+        match r {
+            Ok(file) => {
+                format::write_bytes(o, &encode(&file, format)?, args.force)?;
+                if !g.quiet {
+                    print_summary(&file, &c.source, seconds, o)?;
+                }
+            }
+            Err(e) => failed.push(format!("{}: {e:#}", c.landmarker.method())),
+        }
+    }
+    if !failed.is_empty() {
+        bail!(
+            "{} of {} methods failed on {}:\n  {}",
+            failed.len(),
+            chosen.len(),
+            args.input.display(),
+            failed.join("\n  ")
+        );
     }
     Ok(())
 }
@@ -458,6 +549,13 @@ fn run_directory(
             "removed {} left by killed runs in {}",
             output::plural(removed, "stale temporary file", "stale temporary files"),
             out_dir.display()
+        );
+    }
+    if args.method.as_deref().is_some_and(|m| m.contains(',')) {
+        bail!(
+            "several methods (--method {}) work on one mesh at a time; for a directory, run \
+             detect once per method with its own --out",
+            args.method.as_deref().unwrap_or_default()
         );
     }
     let chosen = choose(args.model.as_deref(), args.method.as_deref(), g)?;
