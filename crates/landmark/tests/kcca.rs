@@ -80,19 +80,49 @@ fn trains_through_the_registry_deterministically_and_detects_on_held_out_bodies(
     // Trained on 16 bodies only: a loose bound (the built-in model is tested below).
     let mean = sum / n as f64;
     assert!(mean < 0.08, "mean error {:.3} of stature", mean);
-    // Without the constraints the detection changes (the ablation setting takes effect).
-    let mut off = std::collections::BTreeMap::new();
-    off.insert("constraints".to_string(), serde_json::json!(false));
-    off.insert("passes".to_string(), serde_json::json!(0));
-    let plain = k.with_detection_settings(&off).unwrap();
-    assert!(!plain.settings.constraints);
+    // Each ablation setting takes effect on its own: the constraints (without the
+    // multilateration, which would otherwise take over), and the multilateration passes.
+    let set = |pairs: &[(&str, serde_json::Value)]| {
+        let m: std::collections::BTreeMap<String, serde_json::Value> = pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect();
+        k.with_detection_settings(&m).unwrap()
+    };
     let s = held_out.sample(4242, 0).unwrap();
-    let p1 = back.predict(&s.mesh).unwrap();
-    let p2 = bodymark_landmark::Landmarker::predict(&plain, &s.mesh).unwrap();
+    let vertices = |m: &Kcca| -> Vec<u32> {
+        bodymark_landmark::Landmarker::predict(m, &s.mesh)
+            .unwrap()
+            .landmarks
+            .iter()
+            .map(|d| d.vertex)
+            .collect()
+    };
+    let no_passes = set(&[("passes", serde_json::json!(0))]);
+    let no_constraints = set(&[
+        ("passes", serde_json::json!(0)),
+        ("constraints", serde_json::json!(false)),
+    ]);
+    assert!(!no_constraints.settings.constraints);
     assert_ne!(
-        p1.landmarks.iter().map(|d| d.vertex).collect::<Vec<_>>(),
-        p2.landmarks.iter().map(|d| d.vertex).collect::<Vec<_>>()
+        vertices(&no_passes),
+        vertices(&no_constraints),
+        "constraints"
     );
+    assert_ne!(vertices(&no_passes), vertices(&k), "multilateration passes");
+    // Bad detection settings are refused, not run.
+    let mut bad = std::collections::BTreeMap::new();
+    bad.insert("eps_geo".to_string(), serde_json::json!(0.0));
+    assert!(k.with_detection_settings(&bad).is_err());
+    let mut bad = std::collections::BTreeMap::new();
+    bad.insert("refine".to_string(), serde_json::json!("ture"));
+    assert!(k.with_detection_settings(&bad).is_err());
+    // A model whose parts do not fit together is refused when loaded, not during detection.
+    let mut broken = k.clone();
+    broken.spread.pop();
+    let f = bodymark_landmark::Landmarker::to_model(&broken).unwrap();
+    let e = Kcca::from_model(&f).unwrap_err().to_string();
+    assert!(e.contains("inconsistent"), "{e}");
     // A training-time key is refused as a detection setting; unknown keys are refused.
     let mut bad = std::collections::BTreeMap::new();
     bad.insert("atoms".to_string(), serde_json::json!(8));

@@ -454,8 +454,12 @@ pub fn eigs_dense(l: &SparseMatrix, mass: &[f64], k: usize) -> Result<EigenPairs
     eigs_smallest(l, mass, k, &opts)
 }
 
-/// Eigen-decomposition of a dense symmetric matrix: ascending values and column eigenvectors.
-pub(crate) fn dense_sym_eigen(a: MatRef<'_, f64>, par: Par) -> Result<(Vec<f64>, Mat<f64>)> {
+/// Eigen-decomposition of a dense symmetric matrix: ascending values and column eigenvectors,
+/// with the given parallelism (`Par::Seq` gives the same bits whatever the thread count).
+///
+/// # Errors
+/// [`Error::NotConverged`] when faer's dense eigensolver fails.
+pub fn dense_sym_eigen(a: MatRef<'_, f64>, par: Par) -> Result<(Vec<f64>, Mat<f64>)> {
     let n = a.nrows();
     let mut s = Diag::<f64>::zeros(n);
     let mut u = Mat::<f64>::zeros(n, n);

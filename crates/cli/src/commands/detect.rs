@@ -374,7 +374,8 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
 }
 
 /// `out` with `.METHOD` before its format suffix (`scan.landmarks.json` →
-/// `scan.kcca.landmarks.json`; a name without a known suffix gets `.METHOD` appended).
+/// `scan.kcca.landmarks.json`), else before its extension (`scan.json` → `scan.kcca.json`), else
+/// appended.
 fn with_method(out: &Path, method: &str, format: Format) -> PathBuf {
     let name = out
         .file_name()
@@ -383,7 +384,10 @@ fn with_method(out: &Path, method: &str, format: Format) -> PathBuf {
     let suffix = format!(".{}", format.suffix());
     let new = match name.strip_suffix(&suffix) {
         Some(stem) => format!("{stem}.{method}{suffix}"),
-        None => format!("{name}.{method}"),
+        None => match name.rsplit_once('.') {
+            Some((stem, ext)) if !stem.is_empty() => format!("{stem}.{method}.{ext}"),
+            _ => format!("{name}.{method}"),
+        },
     };
     out.with_file_name(new)
 }
@@ -410,6 +414,9 @@ fn run_several(
         .map(str::trim)
         .filter(|m| !m.is_empty())
         .collect();
+    if names.is_empty() {
+        bail!("--method names no method");
+    }
     let mut seen = std::collections::BTreeSet::new();
     if let Some(dup) = names.iter().find(|m| !seen.insert(**m)) {
         bail!("--method names '{dup}' twice");
@@ -433,13 +440,18 @@ fn run_several(
     let label = args.input.display().to_string();
     let results =
         bodymark_api::detect_many(&mesh, &name, &label, &chosen, only, units, Some(read_s));
-    let seconds = t0.elapsed().as_secs_f64();
     let mut failed = Vec::new();
     for ((r, o), c) in results.into_iter().zip(&outs).zip(&chosen) {
         match r {
             Ok(file) => {
                 format::write_bytes(o, &encode(&file, format)?, args.force)?;
                 if !g.quiet {
+                    // Each method's own stages (the shared preparation counted in each).
+                    let seconds: f64 = file
+                        .extra
+                        .get("timings_s")
+                        .and_then(|t| t.as_object())
+                        .map_or(0.0, |t| t.values().filter_map(|v| v.as_f64()).sum());
                     print_summary(&file, &c.source, seconds, o)?;
                 }
             }

@@ -5,11 +5,14 @@
 //! Everything here is dense in the number of training bodies `n` (kernel matrices are
 //! `n × n`; one symmetric eigendecomposition per side and one SVD of at most `n × n`), never
 //! in the number of vertices: `n` = 240 trains in milliseconds, and the cost grows as `n³`
-//! (a few seconds at 2,000 bodies, about a minute at 5,000).
+//! (extrapolated, not measured: about 80× at 1,000 bodies, 9,000× at 5,000). Every
+//! dense decomposition runs sequentially (`Par::Seq`), so a model's bytes do not depend on the
+//! thread count.
 
 use bodymark_spectral::faer;
-use faer::linalg::solvers::Solve;
-use faer::{Mat, Side};
+use faer::diag::Diag;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::{Mat, Par};
 use serde::{Deserialize, Serialize};
 
 /// Squared Euclidean distance.
@@ -98,18 +101,67 @@ pub struct Kcca {
 /// The eigenpairs of a symmetric PSD matrix above `1e-10 ×` its largest eigenvalue, largest
 /// first: `(values, n × r vectors)`.
 fn range_eigen(k: &Mat<f64>) -> Result<(Vec<f64>, Mat<f64>), String> {
-    let eig = k
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|e| format!("eigendecomposition of a kernel matrix failed: {e:?}"))?;
-    let s = eig.S().column_vector();
-    let u = eig.U();
+    let (s, u) = bodymark_spectral::eigen::dense_sym_eigen(k.as_ref(), Par::Seq)
+        .map_err(|e| format!("eigendecomposition of a kernel matrix failed: {e}"))?;
     let n = k.nrows();
-    let smax = (0..n).map(|i| s[i]).fold(0.0f64, f64::max);
+    let smax = s.iter().copied().fold(0.0f64, f64::max);
     let mut keep: Vec<usize> = (0..n).filter(|&i| s[i] > 1e-10 * smax).collect();
     keep.sort_by(|&a, &b| s[b].total_cmp(&s[a]).then(a.cmp(&b)));
     let values = keep.iter().map(|&i| s[i]).collect();
     let vectors = Mat::from_fn(n, keep.len(), |r, c| u[(r, keep[c])]);
     Ok((values, vectors))
+}
+
+/// Thin SVD `M = U Σ Vᵀ`, singular values in decreasing order, computed sequentially.
+#[allow(clippy::type_complexity)]
+fn thin_svd(m: &Mat<f64>) -> Result<(Mat<f64>, Vec<f64>, Mat<f64>), String> {
+    use faer::linalg::svd::{svd, svd_scratch, ComputeSvdVectors};
+    let (r, c) = m.shape();
+    let k = r.min(c);
+    let mut s = Diag::<f64>::zeros(k);
+    let mut u = Mat::<f64>::zeros(r, k);
+    let mut v = Mat::<f64>::zeros(c, k);
+    let mut buf = MemBuffer::new(svd_scratch::<f64>(
+        r,
+        c,
+        ComputeSvdVectors::Thin,
+        ComputeSvdVectors::Thin,
+        Par::Seq,
+        Default::default(),
+    ));
+    svd(
+        m.as_ref(),
+        s.as_mut(),
+        Some(u.as_mut()),
+        Some(v.as_mut()),
+        Par::Seq,
+        MemStack::new(&mut buf),
+        Default::default(),
+    )
+    .map_err(|e| format!("SVD failed: {e:?}"))?;
+    let sv = s.column_vector();
+    Ok((u, (0..k).map(|i| sv[i]).collect(), v))
+}
+
+/// Solve `A X = B` for a symmetric positive definite `A` by Cholesky, sequentially.
+fn spd_solve(mut a: Mat<f64>, mut b: Mat<f64>, what: &str) -> Result<Mat<f64>, String> {
+    use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
+    use faer::linalg::cholesky::llt::solve::{solve_in_place, solve_in_place_scratch};
+    let n = a.nrows();
+    let mut buf = MemBuffer::new(
+        cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default())
+            .or(solve_in_place_scratch::<f64>(n, b.ncols(), Par::Seq)),
+    );
+    cholesky_in_place(
+        a.as_mut(),
+        Default::default(),
+        Par::Seq,
+        MemStack::new(&mut buf),
+        Default::default(),
+    )
+    .map_err(|_| format!("{what}: matrix not positive definite"))?;
+    solve_in_place(a.as_ref(), b.as_mut(), Par::Seq, MemStack::new(&mut buf));
+    Ok(b)
 }
 
 /// Regularised kernel CCA of two centred Gram matrices.
@@ -145,14 +197,10 @@ pub fn kcca(kx: &Mat<f64>, ky: &Mat<f64>, reg: f64, max_directions: usize) -> Re
     let wx: Vec<f64> = sx.iter().map(|s| s.sqrt() / (s + kap_x).sqrt()).collect();
     let wy: Vec<f64> = sy.iter().map(|s| s.sqrt() / (s + kap_y).sqrt()).collect();
     let m = Mat::from_fn(sx.len(), sy.len(), |i, j| wx[i] * uxy[(i, j)] * wy[j]);
-    let svd = m
-        .thin_svd()
-        .map_err(|e| format!("kcca: SVD failed: {e:?}"))?;
-    let sv = svd.S().column_vector();
+    let (p, sv, q) = thin_svd(&m).map_err(|e| format!("kcca: {e}"))?;
     let r = sx.len().min(sy.len());
     let t = (0..r).filter(|&k| sv[k] > 1e-6).count().min(max_directions);
     // α = U S^{-1/2} (S + κ)^{-1/2} P, and the same for β.
-    let (p, q) = (svd.U(), svd.V());
     let alpha = Mat::from_fn(n, t, |row, k| {
         (0..sx.len())
             .map(|i| ux[(row, i)] * p[(i, k)] / (sx[i].sqrt() * (sx[i] + kap_x).sqrt()))
@@ -178,10 +226,7 @@ fn least_squares(a: &Mat<f64>, b: &Mat<f64>) -> Result<Mat<f64>, String> {
         ata[(i, i)] += 1e-9 * tr.max(1e-300);
     }
     let atb = a.transpose() * b;
-    let llt = ata
-        .llt(Side::Lower)
-        .map_err(|_| "least squares: normal matrix not positive definite".to_string())?;
-    Ok(llt.solve(&atb))
+    spd_solve(ata, atb, "least squares")
 }
 
 /// A Gaussian radial-basis-function network `y = ȳ + Σ_i w_i exp(−|x − c_i|²/(2σ²))` with
@@ -220,10 +265,7 @@ impl Rbfn {
             phi[(i, i)] += reg.max(1e-10);
         }
         let rhs = Mat::from_fn(n, dy, |i, d| y[i][d] - mean[d]);
-        let w = phi
-            .llt(Side::Lower)
-            .map_err(|_| "RBF network: interpolation matrix not positive definite".to_string())?
-            .solve(&rhs);
+        let w = spd_solve(phi, rhs, "RBF network interpolation")?;
         Ok(Rbfn {
             centres: x.to_vec(),
             width,
@@ -296,7 +338,13 @@ impl KccaRegressor {
     /// When there are fewer than 3 pairs, the rows differ in length, or a solve fails.
     pub fn fit(q: &[Vec<f64>], r: &[Vec<f64>], s: &KccaSettings) -> Result<KccaRegressor, String> {
         let n = q.len();
-        if n < 3 || r.len() != n {
+        if r.len() != n {
+            return Err(format!(
+                "kcca regression: {n} inputs but {} outputs",
+                r.len()
+            ));
+        }
+        if n < 3 {
             return Err(format!("kcca regression needs at least 3 pairs, got {n}"));
         }
         let dq = q[0].len();
@@ -341,6 +389,35 @@ impl KccaRegressor {
         })
     }
 
+    /// Check the sizes of a decoded regressor against its input and output lengths.
+    ///
+    /// # Errors
+    /// A message naming the first part that does not fit.
+    pub fn check(&self, din: usize, dout: usize) -> Result<(), String> {
+        let n = self.inputs.len();
+        let t = self.directions;
+        if n < 3 || self.inputs.iter().any(|r| r.len() != din) {
+            return Err(format!("inputs are not {n} ≥ 3 rows of {din}"));
+        }
+        if self.alpha.len() != n * t
+            || self.map.len() != t * t
+            || self.centring.col_means.len() != n
+        {
+            return Err("directions of the wrong size".into());
+        }
+        let r = &self.rbfn;
+        if r.mean.len() != dout
+            || r.centres.iter().any(|c| c.len() != t)
+            || r.weights.len() != r.centres.len() * dout
+        {
+            return Err("RBF network of the wrong size".into());
+        }
+        if !(self.width > 0.0 && r.width > 0.0) {
+            return Err("non-positive kernel width".into());
+        }
+        Ok(())
+    }
+
     /// The projection of a new input onto the input directions, `proj(K_Q^new)`.
     pub fn project(&self, x: &[f64]) -> Vec<f64> {
         let mut kv: Vec<f64> = self
@@ -373,6 +450,7 @@ impl KccaRegressor {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use faer::Side;
     use rand::{Rng, SeedableRng};
 
     fn rows(n: usize, d: usize, seed: u64) -> Vec<Vec<f64>> {
@@ -434,8 +512,8 @@ mod tests {
         let mean_eig =
             |k: &Mat<f64>| (0..k.nrows()).map(|i| k[(i, i)]).sum::<f64>() / k.nrows() as f64;
         let reference = dense_reference(&kx, &ky, reg * mean_eig(&kx), reg * mean_eig(&ky));
-        assert!(k.correlations.len() >= 3);
-        for (a, b) in k.correlations.iter().zip(&reference).take(5) {
+        assert_eq!(k.correlations.len(), reference.len(), "{reference:?}");
+        for (a, b) in k.correlations.iter().zip(&reference) {
             assert!(
                 (a - b).abs() < 1e-6,
                 "{:?} vs {:?}",

@@ -136,14 +136,9 @@ pub fn search_cost<'a>(
     for &(v, d2) in ranked {
         let d = deviations(v, desc(v), relations, symmetry);
         let cost = d2 / s2 + d[0] / c.geo + d[1] / c.vec + d[2] / c.sym;
-        if best.as_ref().is_none_or(|b| cost < b.0) {
+        if best.as_ref().is_none_or(|b| cost < b.0 || b.0.is_nan()) {
             let ratio = (d[0] / c.geo).max(d[1] / c.vec).max(d[2] / c.sym);
-            let mut relaxations = 0;
-            let mut scale = 1.0;
-            while ratio > scale && relaxations <= c.max_relax {
-                scale *= c.relax;
-                relaxations += 1;
-            }
+            let relaxations = relaxations_for(ratio, c);
             best = Some((
                 cost,
                 Found {
@@ -155,6 +150,18 @@ pub fn search_cost<'a>(
         }
     }
     best.map(|b| b.1)
+}
+
+/// How many ×`relax` relaxations a deviation of `ratio` times its threshold needs
+/// (`max_relax + 1`: more than allowed).
+pub fn relaxations_for(ratio: f64, c: &Constraints) -> usize {
+    let mut relaxations = 0;
+    let mut scale = 1.0;
+    while (ratio > scale || ratio.is_nan()) && relaxations <= c.max_relax {
+        scale *= c.relax;
+        relaxations += 1;
+    }
+    relaxations
 }
 
 /// Eq. (13): the first of the candidates (in increasing descriptor distance) that satisfies
@@ -284,7 +291,7 @@ mod tests {
 
     #[test]
     fn the_vector_constraint_changes_the_result() {
-        let (desc, fields) = toy();
+        let (desc, _) = toy();
         let d = |v: u32| desc[v as usize].as_slice();
         // A flat distance field switches the geodesic term off; the descriptor difference
         // from the found landmark (vertex 0) must be 0.9: only vertex 3 passes.
@@ -300,7 +307,9 @@ mod tests {
         let ranked = by_descriptor(&[1, 2, 3, 4], &[0.5], &d);
         assert_eq!(search(&ranked, &d, &[], None, &C).unwrap().vertex, 1);
         assert_eq!(search(&ranked, &d, &[rel], None, &C).unwrap().vertex, 3);
-        assert_eq!(fields[0][3], 30.0);
+        assert_eq!(relaxations_for(0.5, &C), 0);
+        assert_eq!(relaxations_for(3.0, &C), 1);
+        assert_eq!(relaxations_for(1e9, &C), 3);
     }
 
     #[test]

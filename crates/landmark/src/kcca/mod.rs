@@ -15,9 +15,10 @@
 //!    geodesic distances between landmarks (`g`, Eq. (8)) and between the two members of each
 //!    symmetric pair (`u`, Eq. (9)).
 //! 5. **Constrained sequential detection** (§6, [`detect`]): landmarks in the trained order,
-//!    each at the first candidate (by descriptor distance) that satisfies Eq. (13) with
-//!    ε_geo = 7, ε_vec = 0.09, ε_sym = 7 and weights 0.25 / 0.25 / 0.5; the first pair by the
-//!    symmetry term alone.
+//!    each at the candidate that best satisfies Eq. (13) with ε_geo = 7, ε_vec = 0.09,
+//!    ε_sym = 7 and weights 0.25 / 0.25 / 0.5 — the paper's first candidate (by descriptor
+//!    distance) under hard thresholds with `search = first`, the soft cost by default; the first
+//!    pair of a run by the symmetry term alone, under hard thresholds in either mode.
 //!
 //! Beyond the paper:
 //! * fully automatic: a sided landmark's candidates are on its own side (the body frame's
@@ -154,21 +155,24 @@ pub struct Settings {
     pub eps_vec: f64,
     /// ε_sym (percent of the diameter, squared). Default 7.
     pub eps_sym: f64,
-    /// Weights of the relations to the sequence's first landmark, to `i−2` and to `i−1`.
+    /// Weights of the relations to the current run's first landmark, to `i−2` and to `i−1`.
     /// Default 0.25, 0.25, 0.5.
     pub weights: [f64; 3],
     /// Left candidates tried for the first pair. Default 30 (the paper shows 30 to the user).
     pub first_candidates: usize,
     /// How Eq. (13) is solved: `first` (the paper: the first candidate by descriptor distance
     /// that satisfies the thresholds) or `cost` (beyond the paper: the constraints as soft
-    /// terms, [`detect::search_cost`]). Default `cost` (on held-out synthetic bodies, with
-    /// `passes = 2`: 31 mm against 45 mm mean geodesic error on `seed16`; `reports/kcca/`).
+    /// terms, [`detect::search_cost`]). Default `cost`; with the multilateration passes the two
+    /// are within 0.5 mm of each other (`reports/kcca/`). The first pair of a run always uses
+    /// the hard thresholds.
     pub search: Search,
     /// Beyond the paper: passes of multilateration after the sequence, each landmark moved to
     /// the candidate that best fits its descriptor and the regressed geodesic distances to
     /// every other landmark found within `reach` (weighted by their inverse). Default 2.
     pub passes: usize,
-    /// The reach of the multilateration (percent of the diameter). Default 100 (all).
+    /// The reach of the multilateration (percent of the diameter): only landmarks regressed at
+    /// most this far away (and found with a confidence of at least `restart_below`; at least
+    /// three of them) count. Default 100 (the whole diameter).
     pub reach: f64,
     /// A landmark found with a confidence below this restarts the sequence. Default 0.25.
     pub restart_below: f64,
@@ -246,8 +250,20 @@ impl Settings {
                             .collect(),
                     )
                 }
-                (serde_json::Value::Bool(_), serde_json::Value::String(s)) => {
-                    serde_json::Value::Bool(matches!(s.as_str(), "true" | "on" | "yes" | "1"))
+                (serde_json::Value::Bool(_), serde_json::Value::String(t)) => match t.as_str() {
+                    "true" | "on" | "yes" | "1" => serde_json::Value::Bool(true),
+                    "false" | "off" | "no" | "0" => serde_json::Value::Bool(false),
+                    _ => {
+                        return Err(Error::Training(format!(
+                            "kcca setting '{k}' must be true or false (on/off, yes/no, 1/0), \
+                                 not '{t}'"
+                        )))
+                    }
+                },
+                (serde_json::Value::Bool(_), serde_json::Value::Number(n))
+                    if n.as_u64().is_some_and(|x| x <= 1) =>
+                {
+                    serde_json::Value::Bool(n.as_u64() == Some(1))
                 }
                 (_, v) => v.clone(),
             };
@@ -255,19 +271,55 @@ impl Settings {
         }
         let s: Settings = serde_json::from_value(v)
             .map_err(|e| Error::Training(format!("kcca settings: {e}")))?;
-        if s.atoms < 2 || s.frequencies < 2 || s.working_vertices < 200 || s.eigenpairs < 10 {
-            return Err(Error::Training(
-                "kcca settings: atoms and frequencies must be at least 2, working_vertices at \
-                 least 200, eigenpairs at least 10"
-                    .into(),
-            ));
-        }
-        if !(s.lambda >= 0.0 && s.reg > 0.0 && s.rbf_reg >= 0.0) {
-            return Err(Error::Training(
-                "kcca settings: lambda and rbf_reg must be non-negative, reg positive".into(),
-            ));
-        }
+        s.check()?;
         Ok(s)
+    }
+
+    /// Refuse settings the method cannot work with.
+    ///
+    /// # Errors
+    /// [`Error::Training`] naming the setting and its allowed range.
+    pub fn check(&self) -> Result<()> {
+        let bad = |what: &str| Err(Error::Training(format!("kcca settings: {what}")));
+        if self.atoms < 2
+            || self.frequencies < 2
+            || self.working_vertices < 200
+            || self.eigenpairs < 10
+        {
+            return bad(
+                "atoms and frequencies must be at least 2, working_vertices at least 200, \
+                 eigenpairs at least 10",
+            );
+        }
+        if self.dictionary_rows == 0 || self.directions == 0 || self.first_candidates == 0 {
+            return bad("dictionary_rows, directions and first_candidates must be at least 1");
+        }
+        if !(self.lambda >= 0.0 && self.lambda.is_finite() && self.reg > 0.0 && self.rbf_reg >= 0.0)
+        {
+            return bad("lambda and rbf_reg must be non-negative, reg positive");
+        }
+        let pos = |x: f64| x.is_finite() && x > 0.0;
+        if !(pos(self.eps_geo) && pos(self.eps_vec) && pos(self.eps_sym) && pos(self.reach)) {
+            return bad("eps_geo, eps_vec, eps_sym and reach must be positive numbers");
+        }
+        if self.weights.iter().any(|w| !w.is_finite() || *w < 0.0)
+            || self.weights.iter().sum::<f64>() <= 0.0
+        {
+            return bad("weights must be three non-negative numbers with a positive sum");
+        }
+        let in_unit = |x: f64| (0.0..=1.0).contains(&x);
+        if !(in_unit(self.restart_below)
+            && in_unit(self.alpha)
+            && self.margin >= 0.0
+            && self.rate >= 0.0
+            && self.related_share >= 0.0)
+        {
+            return bad(
+                "restart_below and alpha must be in 0..1; margin, rate and related_share \
+                 non-negative",
+            );
+        }
+        Ok(())
     }
 
     /// The shared preparation these settings need.
@@ -322,7 +374,7 @@ pub struct Step {
 pub struct Kcca {
     /// Settings it was trained with.
     pub settings: Settings,
-    /// The landmarks, catalog names in catalog order.
+    /// The landmarks (catalog names), in the order training was given them.
     pub landmarks: Vec<String>,
     /// The descriptors' standardisation.
     pub standard: Standard,
@@ -910,7 +962,67 @@ impl Kcca {
         model.expect_method(METHOD, METHOD_VERSION)?;
         let mut k: Kcca = decode_payload(&model.payload)?;
         k.training = model.header.training.clone();
+        k.validate().map_err(|message| Error::Model {
+            path: "<model>".into(),
+            message: format!("inconsistent kcca model: {message}"),
+        })?;
         Ok(k)
+    }
+
+    /// Check that the parts of a decoded model fit together, so that a damaged or foreign
+    /// payload is refused instead of failing during detection.
+    fn validate(&self) -> std::result::Result<(), String> {
+        let s = &self.settings;
+        s.check().map_err(|e| e.to_string())?;
+        let nl = self.landmarks.len();
+        if nl < 2 {
+            return Err(format!("{nl} landmarks"));
+        }
+        if let Some(n) = self
+            .landmarks
+            .iter()
+            .find(|n| catalog::landmark(n).is_none())
+        {
+            return Err(format!("unknown landmark '{n}'"));
+        }
+        let d = s.frequencies;
+        if self.dictionary.dims != d
+            || self.dictionary.atoms != s.atoms
+            || self.dictionary.data.len() != d * s.atoms
+            || self.standard.mean.len() != d
+            || self.standard.scale.len() != d
+        {
+            return Err("dictionary or standardisation does not match the settings".into());
+        }
+        if self.related.len() != nl
+            || self.position.len() != nl
+            || self.allowed_parts.len() != nl
+            || self.spread.len() != nl
+        {
+            return Err("per-landmark tables of the wrong length".into());
+        }
+        if self.related.iter().flatten().any(|&k| k >= s.atoms) {
+            return Err("a related atom outside the dictionary".into());
+        }
+        let pairs = self.sequence.iter().filter(|st| st.right.is_some()).count();
+        let in_range = |i: usize| i < nl;
+        if self
+            .sequence
+            .iter()
+            .any(|st| !in_range(st.left) || st.right.is_some_and(|r| !in_range(r)))
+        {
+            return Err("a detection step names a landmark outside the model".into());
+        }
+        let check = |r: &KccaRegressor, din: usize, dout: usize, what: &str| {
+            r.check(din, dout).map_err(|e| format!("{what}: {e}"))
+        };
+        for (i, r) in self.position.iter().enumerate() {
+            check(r, self.related[i].len(), d, &self.landmarks[i])?;
+        }
+        check(&self.descriptors, s.atoms, nl * d, "descriptors")?;
+        check(&self.geodesics, s.atoms, nl * (nl - 1) / 2, "geodesics")?;
+        check(&self.symmetry, s.atoms, pairs.max(1), "symmetry")?;
+        Ok(())
     }
 
     /// The same model with detection-time settings changed (`two_level`, `constraints`,
@@ -959,6 +1071,7 @@ impl Kcca {
         let mut out = self.clone();
         out.settings = serde_json::from_value(base)
             .map_err(|e| Error::Training(format!("kcca settings: {e}")))?;
+        out.settings.check()?;
         Ok(out)
     }
 
@@ -1045,8 +1158,9 @@ impl Kcca {
         let parts = body.parts14();
         let diameter = body.diameter();
         let mut warnings = Vec::new();
-        // Candidate sets X_i (Algorithm 2, with the part gate and the side).
-        let candidates: Vec<Vec<u32>> = (0..nl)
+        // Candidate sets X_i (Algorithm 2, with the part gate and the side); `false` where no
+        // vertex is on the landmark's side and both sides had to be taken.
+        let candidates: Vec<(Vec<u32>, bool)> = (0..nl)
             .map(|i| {
                 let name = self.name(i);
                 let side = match catalog::landmark(name).map(|d| d.side) {
@@ -1076,19 +1190,29 @@ impl Kcca {
                         })
                         .collect();
                     if !c.is_empty() {
-                        return c;
+                        return (c, true);
                     }
                 }
-                all
+                (all, side.is_none())
             })
             .collect();
+        for (i, (_, sided)) in candidates.iter().enumerate() {
+            if !sided {
+                warnings.push(format!(
+                    "kcca: no vertex is on the side of {} (body frame and segments); it was \
+                     sought on both sides and its confidence halved",
+                    self.name(i)
+                ));
+            }
+        }
         let desc = |v: u32| p[v as usize].as_slice();
         let ranked: Vec<Vec<(u32, f64)>> = (0..nl)
-            .map(|i| detect::by_descriptor(&candidates[i], &p_hat[i], &desc))
+            .map(|i| detect::by_descriptor(&candidates[i].0, &p_hat[i], &desc))
             .collect();
         let conf_of = |i: usize, found: &detect::Found| -> f64 {
             let z = found.distance2 / (2.0 * self.spread[i] * self.spread[i]);
-            (-z).exp() * 0.5f64.powi(found.relaxations as i32)
+            let side = if candidates[i].1 { 1.0 } else { 0.5 };
+            (-z).exp() * 0.5f64.powi(found.relaxations as i32) * side
         };
         let c = s.constraints();
         let find = |i: usize, rel: &[detect::Relation<'_>], sym: Option<&detect::Symmetry<'_>>| {
@@ -1266,20 +1390,27 @@ impl Kcca {
         }
         // Beyond the paper: every landmark again against all the others found (multilateration
         // on the holistic level's geodesic distances), `passes` times in sequence order.
+        // Which landmarks anchor the others: the sequence's confidence at first, then the
+        // descriptor's support of each new place (its reported confidence also counts the
+        // geodesic fit).
+        let mut trust: Vec<f64> = found.iter().map(|f| f.map_or(0.0, |x| x.1)).collect();
         for _ in 0..s.passes {
             for v in found.iter().flatten().map(|f| f.0).collect::<Vec<_>>() {
                 fields.entry(v).or_insert_with(|| field(mesh, v, diameter));
             }
             for st in &self.sequence {
                 for i in std::iter::once(st.left).chain(st.right) {
-                    let Some((_, ci)) = found[i] else { continue };
+                    if found[i].is_none() {
+                        continue;
+                    }
                     let anchors: Vec<(f64, f64, &Vec<f64>)> = (0..nl)
                         .filter(|&j| j != i)
                         .filter_map(|j| {
-                            let (v, cj) = found[j]?;
+                            let (v, _) = found[j]?;
+                            let cj = trust[j];
                             let g = g_of(i, j);
                             let f = fields.get(&v)?;
-                            (cj >= s.restart_below && g.is_finite() && g > 0.5 && g < s.reach)
+                            (cj >= s.restart_below && g.is_finite() && g > 0.5 && g <= s.reach)
                                 .then_some((g, 1.0 / g, f))
                         })
                         .collect();
@@ -1296,11 +1427,22 @@ impl Kcca {
                                 .map(|(g, w, f)| w * (g - f[v as usize]).powi(2))
                                 .sum::<f64>()
                                 / wsum;
-                            (v, d2, d2 / s2 + geo / s.eps_geo)
+                            (v, d2, geo, d2 / s2 + geo / s.eps_geo)
                         })
-                        .min_by(|a, b| a.2.total_cmp(&b.2).then(a.0.cmp(&b.0)));
-                    if let Some((v, d2, _)) = best {
-                        let c = conf_of(
+                        .min_by(|a, b| a.3.total_cmp(&b.3).then(a.0.cmp(&b.0)));
+                    if let Some((v, d2, geo, _)) = best {
+                        // The confidence of the new place: its descriptor distance, halved for
+                        // each ×4 relaxation its geodesic deviation would need under ε_geo.
+                        let conf = conf_of(
+                            i,
+                            &detect::Found {
+                                vertex: v,
+                                distance2: d2,
+                                relaxations: detect::relaxations_for(geo / s.eps_geo, &c),
+                            },
+                        );
+                        found[i] = Some((v, conf));
+                        trust[i] = conf_of(
                             i,
                             &detect::Found {
                                 vertex: v,
@@ -1308,7 +1450,6 @@ impl Kcca {
                                 relaxations: 0,
                             },
                         );
-                        found[i] = Some((v, c.max(ci.min(c))));
                         fields.entry(v).or_insert_with(|| field(mesh, v, diameter));
                     }
                 }
