@@ -15,6 +15,49 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::{Mat, Par};
 use serde::{Deserialize, Serialize};
 
+/// Storage of the regressors' large tables as `f32` (half the model's size; the kernels and
+/// weights need far fewer than 7 digits). Read back as `f64`.
+mod as_f32 {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// A vector.
+    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+        v.iter()
+            .map(|&x| x as f32)
+            .collect::<Vec<f32>>()
+            .serialize(s)
+    }
+
+    /// A vector.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        Ok(Vec::<f32>::deserialize(d)?
+            .into_iter()
+            .map(f64::from)
+            .collect())
+    }
+
+    /// Rows of vectors.
+    pub mod rows {
+        use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+        /// Rows.
+        pub fn serialize<S: Serializer>(v: &[Vec<f64>], s: S) -> Result<S::Ok, S::Error> {
+            v.iter()
+                .map(|r| r.iter().map(|&x| x as f32).collect::<Vec<f32>>())
+                .collect::<Vec<_>>()
+                .serialize(s)
+        }
+
+        /// Rows.
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
+            Ok(Vec::<Vec<f32>>::deserialize(d)?
+                .into_iter()
+                .map(|r| r.into_iter().map(f64::from).collect())
+                .collect())
+        }
+    }
+}
+
 /// Squared Euclidean distance.
 fn dist2(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
@@ -238,13 +281,15 @@ fn least_squares(a: &Mat<f64>, b: &Mat<f64>) -> Result<Mat<f64>, String> {
 /// diagonal).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Rbfn {
-    /// Centres, one per row.
+    /// Centres, one per row (stored as `f32`).
+    #[serde(with = "as_f32::rows")]
     pub centres: Vec<Vec<f64>>,
     /// Width σ.
     pub width: f64,
     /// Output mean ȳ.
     pub mean: Vec<f64>,
-    /// Weights, `n × dim(y)` row-major.
+    /// Weights, `n × dim(y)` row-major (stored as `f32`).
+    #[serde(with = "as_f32")]
     pub weights: Vec<f64>,
 }
 
@@ -302,13 +347,15 @@ impl Rbfn {
 /// `K_R` back to `R`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct KccaRegressor {
-    /// The training inputs (rows of `Q`).
+    /// The training inputs (rows of `Q`; stored as `f32`).
+    #[serde(with = "as_f32::rows")]
     pub inputs: Vec<Vec<f64>>,
     /// Gaussian width of the input kernel.
     pub width: f64,
     /// Centring of the input Gram matrix.
     pub centring: Centring,
-    /// Dual input directions `A`, `n × t` row-major.
+    /// Dual input directions `A`, `n × t` row-major (stored as `f32`).
+    #[serde(with = "as_f32")]
     pub alpha: Vec<f64>,
     /// Number of directions `t`.
     pub directions: usize,

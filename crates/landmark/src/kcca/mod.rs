@@ -61,7 +61,7 @@ use std::time::Instant;
 /// The method name.
 pub const METHOD: &str = "kcca";
 /// Version of the payload this build writes and reads.
-pub const METHOD_VERSION: u32 = 1;
+pub const METHOD_VERSION: u32 = 2;
 
 /// The registry entry of `kcca`.
 pub const KCCA: crate::Method = crate::Method {
