@@ -58,10 +58,7 @@ mod as_f32 {
     }
 }
 
-/// Squared Euclidean distance.
-fn dist2(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
-}
+use super::detect::dist2;
 
 /// The largest Euclidean distance between two rows: paper 001 §7's Gaussian width ("the
 /// maximum of the Euclidean distances of input variables among all the training data").

@@ -491,18 +491,6 @@ fn field(mesh: &Mesh, v: u32, diameter: f64) -> Vec<f64> {
         .collect()
 }
 
-/// The working vertex nearest to `x`.
-fn nearest(mesh: &Mesh, x: DVec3) -> u32 {
-    let mut best = (f64::INFINITY, 0u32);
-    for (i, p) in mesh.positions.iter().enumerate() {
-        let d = (*p - x).length_squared();
-        if d < best.0 {
-            best = (d, i as u32);
-        }
-    }
-    best.1
-}
-
 /// One training body, prepared.
 struct TrainBody {
     subject: String,
@@ -525,7 +513,8 @@ fn train_body(s: &Sample, landmarks: &[&'static str], settings: &Settings) -> Re
         .iter()
         .map(|n| {
             truth.get(n).map(|r| {
-                let v = nearest(wm, DVec3::from_array(r.position));
+                let v =
+                    rules::nearest_vertex(wm, DVec3::from_array(r.position)).unwrap_or(0) as u32;
                 (v, parts.get(v as usize).copied().unwrap_or(-1))
             })
         })
@@ -735,12 +724,8 @@ impl Kcca {
         let coded: Vec<Coded> = bodies
             .par_iter()
             .map(|b| {
-                let mut f = vec![0.0; settings.atoms];
-                for (r, w) in b.rows.iter().zip(&b.weights) {
-                    for (fk, zk) in f.iter_mut().zip(coder.code(r)) {
-                        *fk += w * zk;
-                    }
-                }
+                let rows: Vec<&[f64]> = b.rows.iter().map(Vec::as_slice).collect();
+                let f = coder.pool(&rows, &b.weights);
                 let at =
                     b.at.iter()
                         .map(|a| a.map(|(v, _)| coder.code(&b.rows[v as usize])))
@@ -875,12 +860,14 @@ impl Kcca {
             })
             .collect();
         let holistic = |y: &[Vec<f64>], what: &str| -> Result<KccaRegressor> {
-            if y.first().is_some_and(|r| r.is_empty()) {
-                // No pairs: a constant regressor.
-                let y1: Vec<Vec<f64>> = y.iter().map(|_| vec![0.0]).collect();
-                return KccaRegressor::fit(&f_rows, &y1, &rs)
-                    .map_err(|e| Error::Training(format!("kcca: {what}: {e}")));
-            }
+            // No pairs: a constant regressor on one zero output.
+            let zeros: Vec<Vec<f64>>;
+            let y = if y.first().is_some_and(|r| r.is_empty()) {
+                zeros = y.iter().map(|_| vec![0.0]).collect();
+                &zeros
+            } else {
+                y
+            };
             KccaRegressor::fit(&f_rows, y, &rs)
                 .map_err(|e| Error::Training(format!("kcca: {what}: {e}")))
         };
@@ -1123,12 +1110,7 @@ impl Kcca {
         let h = area_weights(mesh);
         let coder = self.dictionary.coder(s.lambda);
         let codes: Vec<Vec<f64>> = p.par_iter().map(|r| coder.code(r)).collect();
-        let mut f = vec![0.0; s.atoms];
-        for (z, w) in codes.iter().zip(&h) {
-            for (fk, zk) in f.iter_mut().zip(z) {
-                *fk += w * zk;
-            }
-        }
+        let f = sparse::pool(&codes, &h, s.atoms);
         timings.push(StageTime {
             stage: "bag of features".into(),
             seconds: clock.elapsed().as_secs_f64(),

@@ -265,14 +265,21 @@ impl Coder<'_> {
 
     /// The pooled code `f = Σ_j h_j z*(x_j)` of rows `xs` with weights `h`.
     pub fn pool(&self, xs: &[&[f64]], h: &[f64]) -> Vec<f64> {
-        let mut f = vec![0.0; self.dict.atoms];
-        for (x, &w) in xs.iter().zip(h) {
-            for (fk, zk) in f.iter_mut().zip(self.code(x)) {
-                *fk += w * zk;
-            }
-        }
-        f
+        let codes: Vec<Vec<f64>> = xs.iter().map(|x| self.code(x)).collect();
+        pool(&codes, h, self.dict.atoms)
     }
+}
+
+/// The area-pooled bag of features `f = Σ_j h_j z_j` of codes `z_j` (`atoms` long) with weights
+/// `h` (paper 001 §4.1.2).
+pub fn pool<Z: AsRef<[f64]>>(codes: &[Z], h: &[f64], atoms: usize) -> Vec<f64> {
+    let mut f = vec![0.0; atoms];
+    for (z, &w) in codes.iter().zip(h) {
+        for (fk, zk) in f.iter_mut().zip(z.as_ref()) {
+            *fk += w * zk;
+        }
+    }
+    f
 }
 
 /// Unsupervised dictionary learning: alternate lasso codes of every sample and the block
@@ -493,15 +500,7 @@ pub fn supervise(
             let pooled: Vec<Vec<f64>> = codes
                 .iter()
                 .zip([a, p, m])
-                .map(|(zs, b)| {
-                    let mut f = vec![0.0; na];
-                    for (z, &w) in zs.iter().zip(&bags[b].weights) {
-                        for (fk, zk) in f.iter_mut().zip(z) {
-                            *fk += w * zk;
-                        }
-                    }
-                    f
-                })
+                .map(|(zs, b)| pool(zs, &bags[b].weights, na))
                 .collect();
             let (_, grads) = loss.eval(&pooled[0], &pooled[1], &pooled[2]);
             let mut gd = vec![0.0; na * d];

@@ -683,7 +683,7 @@ pub fn decide_pair(l: SideVote, r: SideVote, scale: f64) -> (PairFix, f64) {
 }
 
 /// The working vertex nearest to `x` (ties to the lower index).
-fn nearest_vertex(mesh: &Mesh, x: DVec3) -> Option<usize> {
+pub fn nearest_vertex(mesh: &Mesh, x: DVec3) -> Option<usize> {
     let mut best = (f64::INFINITY, usize::MAX);
     for (v, p) in mesh.positions.iter().enumerate() {
         let d = (*p - x).length_squared();
