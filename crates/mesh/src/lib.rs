@@ -23,6 +23,7 @@ pub mod io;
 mod mesh;
 pub mod orient;
 pub mod repair;
+pub mod sample;
 pub mod shapes;
 pub mod simplify;
 pub mod subdivide;

@@ -1,0 +1,286 @@
+//! From points to a surface: thinning, outlier removal, normals, the implicit moving-least-
+//! squares surface ([`crate::implicit`]) and trimming of the surface far from the points.
+
+use crate::implicit::{contour, ImplicitSettings};
+use crate::knn::{median_spacing, PointIndex};
+use crate::normals::{estimate_normals, orient_normals};
+use crate::thin::{statistical_inliers, voxel_average};
+use crate::{Error, Result};
+use bodymark_mesh::{Aabb, DVec3, Mesh};
+use std::time::Instant;
+
+/// How a cloud becomes a surface.
+#[derive(Debug, Clone)]
+pub struct ReconstructOptions {
+    /// The most points the reconstruction works on; a larger cloud is averaged on a voxel
+    /// grid down to about this many (which also averages the noise away).
+    pub max_points: usize,
+    /// Neighbours per point for the outlier filter and the normals.
+    pub neighbours: usize,
+    /// Outlier threshold in standard deviations of the mean neighbour distance; `None` keeps
+    /// every point.
+    pub outlier_sigma: Option<f64>,
+    /// The contouring grid's cell side in the cloud's units; `None` chooses the side that
+    /// leaves about `target_vertices` vertices, and at least the thinned cloud's spacing.
+    pub cell: Option<f64>,
+    /// The surface's size when `cell` is `None` (150,000: a 7 mm grid on an adult, 0.7 mm
+    /// mean distance to the true surface from points with 1 mm of noise).
+    pub target_vertices: usize,
+    /// The IMLS weights' radius in spacings (larger smooths more noise and bridges wider
+    /// gaps).
+    pub radius: f64,
+    /// Faces whose centre is farther than this many spacings from every point are removed
+    /// (the reconstruction's guesses over parts the scan did not see); `None` keeps the
+    /// closed surface.
+    pub trim: Option<f64>,
+    /// Use the file's normals when it has them (oriented as given); `false` estimates them.
+    pub use_given_normals: bool,
+}
+
+impl Default for ReconstructOptions {
+    fn default() -> Self {
+        Self {
+            max_points: 60_000,
+            neighbours: 16,
+            outlier_sigma: Some(3.0),
+            cell: None,
+            target_vertices: 150_000,
+            radius: 2.0,
+            trim: None,
+            use_given_normals: true,
+        }
+    }
+}
+
+/// Where the normals of the reconstruction came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NormalSource {
+    /// The file's normals.
+    Given,
+    /// Estimated from the points and oriented ([`crate::normals`]).
+    Estimated,
+}
+
+/// What the reconstruction did, for `info` and the outputs' provenance.
+#[derive(Debug, Clone)]
+pub struct CloudReport {
+    /// Points read.
+    pub input_points: usize,
+    /// Points after thinning (equal to the input when it was small enough).
+    pub thinned_points: usize,
+    /// The voxel side of the thinning, in the cloud's units (0 when not thinned).
+    pub voxel: f64,
+    /// Points dropped as outliers (after thinning).
+    pub outliers: usize,
+    /// The median spacing of the points reconstructed from.
+    pub spacing: f64,
+    /// Where the normals came from.
+    pub normals: NormalSource,
+    /// Normals flipped to make them consistent (estimated normals only).
+    pub flipped_normals: usize,
+    /// The contouring grid's cell side, in the cloud's units.
+    pub cell: f64,
+    /// Faces removed by trimming.
+    pub trimmed_faces: usize,
+    /// Seconds per stage.
+    pub seconds: Vec<(&'static str, f64)>,
+}
+
+/// A reconstructed surface and how it was made.
+pub struct Reconstruction {
+    /// The surface (vertices and triangles, no attributes).
+    pub mesh: Mesh,
+    /// What was done.
+    pub report: CloudReport,
+}
+
+/// The voxel side that leaves about `target` occupied voxels: the occupied count of a
+/// surface grows like the inverse square of the side, corrected over a few passes.
+fn voxel_for(points: &[DVec3], target: usize, bounds: &Aabb) -> f64 {
+    let mut v = bounds.diagonal() / 400.0;
+    for _ in 0..4 {
+        let mut set = std::collections::HashSet::with_capacity(target * 2);
+        for p in points {
+            set.insert([
+                (p.x / v).floor() as i64,
+                (p.y / v).floor() as i64,
+                (p.z / v).floor() as i64,
+            ]);
+        }
+        let ratio = set.len() as f64 / target as f64;
+        if (0.85..=1.0).contains(&ratio) {
+            break;
+        }
+        // A little above the square-law guess, so the count lands just under the target.
+        v *= ratio.sqrt() * 1.02;
+    }
+    v
+}
+
+/// Reconstruct a surface from `points` (with `normals`, when the file has them).
+///
+/// # Errors
+/// [`Error::Input`] for fewer than 100 points, non-finite values, a flat or empty extent, or
+/// normals of the wrong count; [`Error::Reconstruction`] when no surface comes out.
+pub fn reconstruct(
+    points: &[DVec3],
+    normals: Option<&[DVec3]>,
+    opts: &ReconstructOptions,
+) -> Result<Reconstruction> {
+    let mut seconds = Vec::new();
+    let mut clock = Instant::now();
+    let mut lap = |name: &'static str, seconds: &mut Vec<(&'static str, f64)>| {
+        seconds.push((name, clock.elapsed().as_secs_f64()));
+        clock = Instant::now();
+    };
+    if points.len() < 100 {
+        return Err(Error::Input(format!(
+            "{} points are too few to reconstruct a surface from (at least 100)",
+            points.len()
+        )));
+    }
+    if let Some(i) = points.iter().position(|p| !p.is_finite()) {
+        return Err(Error::Input(format!(
+            "point {i} is not finite: {:?}",
+            points[i].to_array()
+        )));
+    }
+    if let Some(n) = normals {
+        if n.len() != points.len() {
+            return Err(Error::Input(format!(
+                "{} normals for {} points",
+                n.len(),
+                points.len()
+            )));
+        }
+    }
+    let normals = normals.filter(|n| {
+        opts.use_given_normals && n.iter().all(|v| v.is_finite() && v.length_squared() > 0.0)
+    });
+    let bounds = Aabb::from_points(points).expect("non-empty");
+    let extent = bounds.max - bounds.min;
+    if extent.min_element() <= 0.0 {
+        return Err(Error::Input(format!(
+            "the points span a flat box ({:.4} × {:.4} × {:.4}); a surface needs three dimensions",
+            extent.x, extent.y, extent.z
+        )));
+    }
+    if opts.max_points < 100
+        || opts.neighbours < 3
+        || !(opts.radius > 0.0)
+        || opts.cell.is_some_and(|c| !(c > 0.0))
+    {
+        return Err(Error::Input(format!(
+            "max_points must be at least 100, target_vertices at least 1,000, neighbours at least 3, radius and cell positive (got {}, {}, {}, {:?})",
+            opts.max_points, opts.neighbours, opts.radius, opts.cell
+        )));
+    }
+
+    // Thin.
+    let (mut pts, mut nrm, voxel) = if points.len() > opts.max_points {
+        let v = voxel_for(points, opts.max_points, &bounds);
+        let t = voxel_average(points, normals, v);
+        (t.points, t.normals, v)
+    } else {
+        (points.to_vec(), normals.map(<[DVec3]>::to_vec), 0.0)
+    };
+    let thinned_points = pts.len();
+    lap("thin", &mut seconds);
+
+    // Outliers.
+    let k = opts.neighbours;
+    let mut index = PointIndex::new(&pts)?;
+    let mut nbrs = index.neighbourhoods(&pts, k);
+    let mut outliers = 0;
+    if let Some(sigma) = opts.outlier_sigma {
+        let keep = statistical_inliers(&nbrs, sigma);
+        outliers = keep.iter().filter(|&&k| !k).count();
+        if outliers > 0 {
+            let mut it = keep.iter();
+            pts.retain(|_| *it.next().expect("one flag per point"));
+            if let Some(n) = nrm.as_mut() {
+                let mut it = keep.iter();
+                n.retain(|_| *it.next().expect("one flag per point"));
+            }
+            if pts.len() < 100 {
+                return Err(Error::Input(format!(
+                    "only {} points are left after removing {outliers} outliers",
+                    pts.len()
+                )));
+            }
+            index = PointIndex::new(&pts)?;
+            nbrs = index.neighbourhoods(&pts, k);
+        }
+    }
+    let spacing = median_spacing(&pts, &index);
+    lap("outliers", &mut seconds);
+
+    // Normals.
+    let (source, flipped, nrm) = match nrm {
+        Some(n) => (NormalSource::Given, 0, n),
+        None => {
+            let mut n = estimate_normals(&pts, &nbrs);
+            let flips = orient_normals(&pts, &mut n, &nbrs);
+            (NormalSource::Estimated, flips, n)
+        }
+    };
+    lap("normals", &mut seconds);
+
+    // The implicit surface.
+    // Marching tetrahedra leave about 10 n s² / cell² vertices on a surface sampled by n
+    // points at spacing s (measured on synthetic bodies).
+    let cell = opts
+        .cell
+        .unwrap_or_else(|| {
+            spacing * (10.0 * pts.len() as f64 / opts.target_vertices as f64).sqrt().max(1.0)
+        })
+        .max(extent.max_element() * 1e-4);
+    let settings = ImplicitSettings {
+        cell,
+        radius: opts.radius * spacing.max(cell),
+        band: (2.0 * cell).max(opts.radius * 1.25 * spacing),
+        neighbours: 2 * k,
+    };
+    let c = contour(&pts, &nrm, &index, &settings);
+    lap("implicit", &mut seconds);
+    let (positions, faces) = (c.positions, c.faces);
+    if faces.is_empty() {
+        return Err(Error::Reconstruction(
+            "the implicit surface has no zero crossing near the points (are the normals consistent?)".into(),
+        ));
+    }
+
+    // Trim.
+    let full = Mesh {
+        positions,
+        faces,
+        ..Default::default()
+    };
+    let limit = opts.trim.map(|t| t * spacing.max(cell));
+    let (mesh, _) = full.submesh(|f| {
+        limit.is_none_or(|limit| {
+            let [a, b, c] = full.triangle(f);
+            index.nearest((a + b + c) / 3.0).1 <= limit
+        })
+    });
+    let trimmed = full.faces.len() - mesh.faces.len();
+    if mesh.faces.is_empty() {
+        return Err(Error::Reconstruction("trimming left no surface".into()));
+    }
+    lap("extract", &mut seconds);
+    Ok(Reconstruction {
+        mesh,
+        report: CloudReport {
+            input_points: points.len(),
+            thinned_points,
+            voxel,
+            outliers,
+            spacing,
+            normals: source,
+            flipped_normals: flipped,
+            cell,
+            trimmed_faces: trimmed,
+            seconds,
+        },
+    })
+}
