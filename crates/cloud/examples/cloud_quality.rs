@@ -29,7 +29,9 @@ fn main() {
     let n: usize = args.get(2).map_or(100_000, |s| s.parse().expect("POINTS"));
     let noise: f64 = args.get(3).map_or(1.0, |s| s.parse().expect("NOISE_MM")) * 1e-3;
     let with_normals = args.get(4).is_none_or(|s| s == "normals");
-    let cell = args.get(5).map(|s| s.parse::<f64>().expect("cell mm") * 1e-3);
+    let cell = args
+        .get(5)
+        .map(|s| s.parse::<f64>().expect("cell mm") * 1e-3);
     let s = sample_surface(&mesh, n, 1);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
     let g = Normal::new(0.0, noise.max(1e-12)).expect("sigma");

@@ -232,7 +232,10 @@ pub fn reconstruct(
     let cell = opts
         .cell
         .unwrap_or_else(|| {
-            spacing * (10.0 * pts.len() as f64 / opts.target_vertices as f64).sqrt().max(1.0)
+            spacing
+                * (10.0 * pts.len() as f64 / opts.target_vertices as f64)
+                    .sqrt()
+                    .max(1.0)
         })
         .max(extent.max_element() * 1e-4);
     let settings = ImplicitSettings {

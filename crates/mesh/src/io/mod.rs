@@ -27,10 +27,12 @@ mod builder;
 mod obj;
 mod off;
 mod ply;
+mod points;
 mod stl;
 mod text;
 
 use crate::{Error, Mesh, Result};
+pub use points::{CloudFormat, CloudInfo, PointCloud};
 use serde::{Deserialize, Serialize};
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
@@ -301,10 +303,92 @@ pub fn read_bytes(data: &[u8], format: Format, origin: &Path) -> Result<(Mesh, R
     Ok((mesh, info))
 }
 
+/// What a scan file holds: a triangle mesh, or points only.
+#[derive(Debug, Clone)]
+pub enum Scan {
+    /// A mesh with faces.
+    Mesh(Mesh, ReadInfo),
+    /// Points without faces.
+    Cloud(PointCloud, CloudInfo),
+}
+
+/// Read a scan: a mesh file ([`read`]), a mesh file without faces (as a point cloud), or a
+/// point-cloud file (`.xyz`/`.txt`/`.asc`, `.pts`, `.pcd`; optionally `.gz`).
+///
+/// # Errors
+/// As [`read`]; [`Error::Empty`] when the file holds neither faces nor points.
+pub fn read_scan(path: &Path) -> Result<Scan> {
+    let (data, gzip) = load(path)?;
+    let sniff_pcd = {
+        let head = String::from_utf8_lossy(&data[..data.len().min(512)]);
+        let first = head
+            .lines()
+            .map(str::trim)
+            .find(|l| !l.is_empty())
+            .unwrap_or("");
+        first.starts_with("# .PCD") || first.starts_with("VERSION")
+    };
+    let cloud_format = CloudFormat::from_path(path)
+        .or(sniff_pcd.then_some(CloudFormat::Pcd))
+        .filter(|_| Format::sniff(&data).is_none_or(|f| !matches!(f, Format::Ply | Format::Off)));
+    if let Some(cf) = cloud_format {
+        if data.is_empty() {
+            return Err(Error::Parse {
+                path: path.to_path_buf(),
+                location: "byte 0".into(),
+                message: "the file is empty (0 bytes)".into(),
+            });
+        }
+        let r = match cf {
+            CloudFormat::Pcd => points::read_pcd(&data),
+            other => points::read_text(&data, other),
+        };
+        let (cloud, mut info) = r.map_err(|e| match e {
+            Error::Empty(m) => Error::Empty(format!("{}: {m}", path.display())),
+            e => e.with_path(path),
+        })?;
+        if cloud.positions.is_empty() {
+            return Err(Error::Empty(format!(
+                "{}: the file holds no finite points",
+                path.display()
+            )));
+        }
+        info.gzip = gzip;
+        return Ok(Scan::Cloud(cloud, info));
+    }
+    let format = choose_format(path, &data)?;
+    let r = match format {
+        Format::Obj => obj::read(&data),
+        Format::Ply => ply::read(&data, false).map(|(m, i, _)| (m, i)),
+        Format::Off => off::read(&data),
+        Format::Stl => stl::read(&data),
+    };
+    let (mesh, mut info) = r.map_err(|e| e.with_path(path))?;
+    info.gzip = gzip;
+    if !mesh.faces.is_empty() {
+        return Ok(Scan::Mesh(mesh, info));
+    }
+    if mesh.positions.is_empty() {
+        return Err(Error::Empty(format!(
+            "{} holds no faces and no points",
+            path.display()
+        )));
+    }
+    let cinfo = CloudInfo::from_mesh_info(&info);
+    Ok(Scan::Cloud(
+        PointCloud {
+            positions: mesh.positions,
+            normals: mesh.normals,
+            colors: mesh.colors,
+        },
+        cinfo,
+    ))
+}
+
 fn require_faces(mesh: &Mesh, origin: &Path) -> Result<()> {
     if mesh.faces.is_empty() {
         return Err(Error::Empty(format!(
-            "{} has {} vertices and no faces; bodymark needs a triangle mesh (point clouds are not supported)",
+            "{} has {} vertices and no faces (a point cloud); this operation needs a triangle mesh (`detect`, `measure`, `segment`, `fit` and `info` reconstruct a surface from a point cloud)",
             origin.display(),
             mesh.vertex_count()
         )));
