@@ -4,12 +4,13 @@
 //! The CLI (`crates/cli`) reads files, checks outputs and prints; the Python package
 //! (`crates/python`) converts numpy arrays; both call these functions, so that
 //! `bodymark.detect(v, f)` in Python and `bodymark detect scan.ply` give the same document.
-//! Nothing here touches the file system except reading model or landmark files the caller
-//! names.
+//! Nothing here touches the file system except reading the scans, model or landmark files the
+//! caller names.
 
 pub mod detect;
 pub mod fit;
 pub mod measure;
+pub mod scan;
 pub mod segment;
 pub mod units;
 pub mod view;

@@ -31,6 +31,7 @@ fn main() {
     let with_normals = args.get(4).is_none_or(|s| s == "normals");
     let cell = args
         .get(5)
+        .filter(|s| s.as_str() != "auto")
         .map(|s| s.parse::<f64>().expect("cell mm") * 1e-3);
     let s = sample_surface(&mesh, n, 1);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);

@@ -44,6 +44,11 @@ pub struct ImplicitSettings {
 }
 
 /// The IMLS value at `x` from the points near it, or `None` when no point is within `3h`.
+/// Only the points whose normals agree with the nearest point's (`nⱼ·n₀ > 0`) are weighed,
+/// so that two surfaces closer than the kernel (a hand by the thigh, the sides of a thin
+/// part) do not blend into one, in the manner of robust IMLS (Öztireli, Guennebaud & Gross
+/// 2009, "Feature preserving point set surfaces based on non-linear kernel regression",
+/// Eq. 10, with a 0/1 weight on the normals).
 pub fn imls(
     x: DVec3,
     points: &[DVec3],
@@ -54,9 +59,14 @@ pub fn imls(
     let h2 = s.radius * s.radius;
     let cut = 3.0 * s.radius;
     let (mut num, mut den) = (0.0, 0.0);
+    let mut first: Option<DVec3> = None;
     for (j, d) in index.nearest_k(x, s.neighbours) {
         if d > cut {
             break;
+        }
+        let n0 = *first.get_or_insert(normals[j]);
+        if normals[j].dot(n0) <= 0.0 {
+            continue;
         }
         let w = (-(d * d) / h2).exp();
         num += w * normals[j].dot(x - points[j]);
@@ -95,14 +105,22 @@ pub fn contour(
 ) -> Contour {
     let c = s.cell;
     let reach = (s.band / c).ceil() as i64;
-    // The nodes near some point.
-    let mut keys: Vec<Key> = Vec::with_capacity(points.len() * 8);
-    for p in points {
-        let g = [
-            (p.x / c).floor() as i64,
-            (p.y / c).floor() as i64,
-            (p.z / c).floor() as i64,
-        ];
+    // The nodes near some point: the cells holding points, dilated.
+    let mut cells: Vec<Key> = points
+        .iter()
+        .map(|p| {
+            pack(
+                (p.x / c).floor() as i64,
+                (p.y / c).floor() as i64,
+                (p.z / c).floor() as i64,
+            )
+        })
+        .collect();
+    cells.par_sort_unstable();
+    cells.dedup();
+    let mut keys: Vec<Key> = Vec::with_capacity(cells.len() * 27);
+    for &cell in &cells {
+        let g = unpack(cell);
         for i in -reach..=reach + 1 {
             for j in -reach..=reach + 1 {
                 for k in -reach..=reach + 1 {

@@ -33,6 +33,9 @@ pub struct ReconstructOptions {
     /// (the reconstruction's guesses over parts the scan did not see); `None` keeps the
     /// closed surface.
     pub trim: Option<f64>,
+    /// Close the holes the points leave (between fingers, under the feet, where the scanner
+    /// saw nothing) with a smooth fill, so that the surface is closed.
+    pub fill_holes: bool,
     /// Use the file's normals when it has them (oriented as given); `false` estimates them.
     pub use_given_normals: bool,
 }
@@ -47,6 +50,7 @@ impl Default for ReconstructOptions {
             target_vertices: 150_000,
             radius: 2.0,
             trim: None,
+            fill_holes: true,
             use_given_normals: true,
         }
     }
@@ -82,6 +86,8 @@ pub struct CloudReport {
     pub cell: f64,
     /// Faces removed by trimming.
     pub trimmed_faces: usize,
+    /// Holes closed, and the area of the fill (cloud units²).
+    pub filled_holes: (usize, f64),
     /// Seconds per stage.
     pub seconds: Vec<(&'static str, f64)>,
 }
@@ -241,7 +247,7 @@ pub fn reconstruct(
     let settings = ImplicitSettings {
         cell,
         radius: opts.radius * spacing.max(cell),
-        band: (2.0 * cell).max(opts.radius * 1.25 * spacing),
+        band: (3.0 * cell).max(opts.radius * 1.5 * spacing),
         neighbours: 2 * k,
     };
     let c = contour(&pts, &nrm, &index, &settings);
@@ -270,6 +276,14 @@ pub fn reconstruct(
     if mesh.faces.is_empty() {
         return Err(Error::Reconstruction("trimming left no surface".into()));
     }
+    let mut mesh = mesh;
+    relax_tangential(&mut mesh, 4);
+    let filled = if opts.fill_holes {
+        let f = bodymark_mesh::holes::fill_holes_fair(&mut mesh, 50);
+        (f.filled.holes, f.area)
+    } else {
+        (0, 0.0)
+    };
     lap("extract", &mut seconds);
     Ok(Reconstruction {
         mesh,
@@ -283,7 +297,45 @@ pub fn reconstruct(
             flipped_normals: flipped,
             cell,
             trimmed_faces: trimmed,
+            filled_holes: filled,
             seconds,
         },
     })
+}
+
+/// Even out the triangles of a contoured surface: `iterations` steps of tangential Laplacian
+/// smoothing (each vertex moves to the mean of its neighbours, minus the move's component
+/// along its normal; Ohtake, Belyaev & Pasko 2003, "Dynamic mesh optimization", §2), which
+/// removes the slivers marching tetrahedra leave near grid nodes without moving the surface.
+pub fn relax_tangential(mesh: &mut Mesh, iterations: usize) {
+    let n = mesh.vertex_count();
+    let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for f in &mesh.faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            nbrs[a as usize].push(b);
+            nbrs[b as usize].push(a);
+        }
+    }
+    for l in &mut nbrs {
+        l.sort_unstable();
+        l.dedup();
+    }
+    for _ in 0..iterations {
+        let normals = mesh.vertex_normals();
+        let pos = &mesh.positions;
+        let next: Vec<DVec3> = (0..n)
+            .map(|v| {
+                let l = &nbrs[v];
+                if l.is_empty() {
+                    return pos[v];
+                }
+                let mean = l.iter().map(|&u| pos[u as usize]).sum::<DVec3>() / l.len() as f64;
+                let d = mean - pos[v];
+                let nv = normals[v];
+                pos[v] + d - nv * d.dot(nv)
+            })
+            .collect();
+        mesh.positions = next;
+    }
 }

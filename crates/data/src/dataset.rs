@@ -6,9 +6,10 @@ use bodymark_mesh::Mesh;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// Mesh file extensions a dataset may hold, in order of preference when one stem has several
-/// (each also gzip-compressed, `.ply.gz`, ranked after the plain ones).
-pub const MESH_EXTENSIONS: [&str; 4] = ["ply", "obj", "off", "stl"];
+/// Scan file extensions a dataset may hold, in order of preference when one stem has several
+/// (each also gzip-compressed, `.ply.gz`, ranked after the plain ones): meshes, then the
+/// point-cloud formats.
+pub const MESH_EXTENSIONS: [&str; 7] = ["ply", "obj", "off", "stl", "xyz", "pts", "pcd"];
 
 /// The stem and preference rank of a mesh file name (`s.ply` → `("s", 0)`, `s.obj.gz` →
 /// `("s", 5)`), or `None` when the name is not a mesh file of [`MESH_EXTENSIONS`] (plain or

@@ -58,7 +58,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     for p in [&args.frame, &args.parts].into_iter().flatten() {
         check_new(p, args.force)?;
     }
-    let mesh = bodymark_mesh::io::read(&args.mesh)?;
+    let mesh = bodymark_api::scan::read(&args.mesh)?.mesh;
     let seg = load_segmenter(args.model.as_deref(), None, !args.no_refine)?;
     let r = seg
         .segment(&mesh)

@@ -144,19 +144,42 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
             args.min_component_area
         );
     }
-    let (mut mesh, info) = io::read_with_info(&args.input)
-        .with_context(|| format!("cannot read the mesh {}", args.input.display()))?;
-    log::info!(
-        "read {}: {} vertices, {} faces ({} {:?})",
-        args.input.display(),
-        mesh.vertex_count(),
-        mesh.face_count(),
-        info.format,
-        info.encoding
-    );
-    for s in &info.skipped {
-        log::info!("not kept from {}: {s}", args.input.display());
-    }
+    let mut mesh = match io::read_scan(&args.input)
+        .with_context(|| format!("cannot read the mesh {}", args.input.display()))?
+    {
+        io::Scan::Mesh(mesh, info) => {
+            log::info!(
+                "read {}: {} vertices, {} faces ({} {:?})",
+                args.input.display(),
+                mesh.vertex_count(),
+                mesh.face_count(),
+                info.format,
+                info.encoding
+            );
+            for s in &info.skipped {
+                log::info!("not kept from {}: {s}", args.input.display());
+            }
+            mesh
+        }
+        // A point cloud becomes the surface every command works on.
+        io::Scan::Cloud(points, info) => {
+            let label = args.input.display().to_string();
+            let scan = bodymark_api::scan::Scan::from_cloud(
+                points,
+                info,
+                &bodymark_cloud::ReconstructOptions::default(),
+                &label,
+            )?;
+            if !g.quiet {
+                eprintln!(
+                    "{label}: a point cloud of {} points; writing the surface made from it ({} vertices)",
+                    scan.cloud.as_ref().map_or(0, |c| c.points.positions.len()),
+                    scan.mesh.vertex_count()
+                );
+            }
+            scan.mesh
+        }
+    };
     if args.repair {
         let opts = RepairOptions {
             min_component_area: args.min_component_area,

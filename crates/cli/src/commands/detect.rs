@@ -49,7 +49,7 @@ impl Format {
 /// touching the mesh. -o may name a FIFO, a device (/dev/stdout) or a symlink: the bytes go
 /// through it and it is never replaced.
 ///
-/// Given a directory, reads every mesh in it (.ply .obj .off .stl, also .gz), writes one
+/// Given a directory, reads every scan in it (.ply .obj .off .stl .xyz .pts .pcd, also .gz), writes one
 /// STEM.landmarks.json per mesh into --out, goes on past meshes that fail and lists them at
 /// the end (on stderr, with the summary). When several meshes share a stem (s.ply and
 /// s.obj), their outputs are named after the whole file name (s.ply.landmarks.json,
@@ -65,7 +65,10 @@ impl Format {
     bodymark detect scan.ply --model my.bmm --landmarks seed17 --units mm\n  \
     bodymark detect scans/ --out predictions/ --model my.bmm")]
 pub struct Args {
-    /// A mesh (.ply .obj .off .stl, optionally .gz), or a directory of meshes.
+    /// A mesh (.ply .obj .off .stl) or a point cloud (.xyz .pts .pcd, or a PLY of vertices
+    /// only), optionally .gz, or a directory of them. A point cloud is made into a surface
+    /// first; its landmarks are then placed on the nearest input point, with that point's
+    /// index as `vertex`.
     pub input: PathBuf,
     /// Output file for one mesh [default: MESH_STEM.landmarks.json beside it]; for a
     /// directory, the same as --out.
@@ -137,16 +140,18 @@ fn detect_one(
     units: Units,
 ) -> anyhow::Result<(bodymark_mesh::Mesh, Detected)> {
     let t0 = Instant::now();
-    let mesh = bodymark_mesh::io::read(mesh_path)?;
+    let scan = bodymark_api::scan::read(mesh_path)?;
     let read_s = t0.elapsed().as_secs_f64();
     let name = mesh_path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let label = mesh_path.display().to_string();
-    let file = bodymark_api::detect(&mesh, &name, &label, chosen, only, units, Some(read_s))?;
+    let mut file =
+        bodymark_api::detect(&scan.mesh, &name, &label, chosen, only, units, Some(read_s))?;
+    scan.place_on_points(&mut file);
     Ok((
-        mesh,
+        scan.mesh,
         Detected {
             file,
             seconds: t0.elapsed().as_secs_f64(),
@@ -430,7 +435,7 @@ fn run_several(
         check_output(o, args.force, &args.input)?;
     }
     let t0 = Instant::now();
-    let mesh = bodymark_mesh::io::read(&args.input)?;
+    let scan = bodymark_api::scan::read(&args.input)?;
     let read_s = t0.elapsed().as_secs_f64();
     let name = args
         .input
@@ -438,12 +443,20 @@ fn run_several(
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let label = args.input.display().to_string();
-    let results =
-        bodymark_api::detect_many(&mesh, &name, &label, &chosen, only, units, Some(read_s));
+    let results = bodymark_api::detect_many(
+        &scan.mesh,
+        &name,
+        &label,
+        &chosen,
+        only,
+        units,
+        Some(read_s),
+    );
     let mut failed = Vec::new();
     for ((r, o), c) in results.into_iter().zip(&outs).zip(&chosen) {
         match r {
-            Ok(file) => {
+            Ok(mut file) => {
+                scan.place_on_points(&mut file);
                 format::write_bytes(o, &encode(&file, format)?, args.force)?;
                 if !g.quiet {
                     // Each method's own stages (the shared preparation counted in each).

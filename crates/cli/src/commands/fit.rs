@@ -75,7 +75,7 @@ pub(crate) fn fit_one(
     units: Option<Units>,
     opts: &FitOptions,
 ) -> anyhow::Result<FitOne> {
-    let mesh = bodymark_mesh::io::read(path)?;
+    let mesh = bodymark_api::scan::read(path)?.mesh;
     let lf = landmarks.map(LandmarkFile::read).transpose()?;
     let lp = landmarks.map(|p| p.display().to_string());
     let one = bodymark_api::fit::fit(

@@ -127,8 +127,13 @@ pub struct Report {
     pub file: PathBuf,
     /// File size in bytes.
     pub bytes: u64,
-    /// What the reader found.
-    pub read: ReadInfo,
+    /// What the reader found (a mesh file).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub read: Option<ReadInfo>,
+    /// For a point cloud: what the file held and how the surface that the rest of this
+    /// report describes was made from it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point_cloud: Option<serde_json::Value>,
     /// Vertices.
     pub vertices: usize,
     /// Triangles.
@@ -189,7 +194,7 @@ pub fn report(
     file: PathBuf,
     bytes: u64,
     mesh: &Mesh,
-    read: ReadInfo,
+    read: Option<ReadInfo>,
     units: Option<Units>,
     up: Option<DVec3>,
     front: Option<DVec3>,
@@ -263,6 +268,7 @@ pub fn report(
         up,
         front,
         read,
+        point_cloud: None,
     }
 }
 
@@ -308,36 +314,78 @@ fn v3(a: [f64; 3]) -> String {
 pub fn text(r: &Report) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
-    let enc = match r.read.encoding {
-        io::Encoding::Ascii => "ASCII",
-        io::Encoding::BinaryLittleEndian => "binary little endian",
-        io::Encoding::BinaryBigEndian => "binary big endian",
-    };
-    let gz = if r.read.gzip { ", gzip" } else { "" };
-    let _ = writeln!(
-        s,
-        "{}: {} ({enc}{gz}), {} bytes",
-        r.file.display(),
-        r.read.format,
-        r.bytes
-    );
     let row = |s: &mut String, k: &str, v: String| {
         let _ = writeln!(s, "  {k:<22} {v}");
     };
+    let empty = ReadInfo {
+        format: io::Format::Ply,
+        encoding: io::Encoding::Ascii,
+        gzip: false,
+        vertices: 0,
+        faces: 0,
+        triangles: 0,
+        polygons_triangulated: 0,
+        duplicates_merged: 0,
+        skipped: Vec::new(),
+    };
+    let read = r.read.as_ref().unwrap_or(&empty);
+    if let Some(c) = &r.point_cloud {
+        let _ = writeln!(
+            s,
+            "{}: a point cloud ({}), {} bytes",
+            r.file.display(),
+            c["format"].as_str().unwrap_or("?"),
+            r.bytes
+        );
+        row(
+            &mut s,
+            "points",
+            format!(
+                "{} (normals {}; {} not finite dropped)",
+                c["points"],
+                c["normals"].as_str().unwrap_or("?"),
+                c["non_finite_dropped"]
+            ),
+        );
+        row(
+            &mut s,
+            "surface made",
+            format!(
+                "from {} points after thinning, {} outliers removed; grid {} units; the rows below describe it",
+                c["thinned_to"],
+                c["outliers_removed"],
+                g(c["grid_cell"].as_f64().unwrap_or(0.0))
+            ),
+        );
+    } else {
+        let enc = match read.encoding {
+            io::Encoding::Ascii => "ASCII",
+            io::Encoding::BinaryLittleEndian => "binary little endian",
+            io::Encoding::BinaryBigEndian => "binary big endian",
+        };
+        let gz = if read.gzip { ", gzip" } else { "" };
+        let _ = writeln!(
+            s,
+            "{}: {} ({enc}{gz}), {} bytes",
+            r.file.display(),
+            read.format,
+            r.bytes
+        );
+    }
     let mut faces = format!("{} triangles", r.faces);
-    if r.read.polygons_triangulated > 0 {
+    if read.polygons_triangulated > 0 {
         faces += &format!(
             " (from {} polygons, {} fan-triangulated)",
-            r.read.faces, r.read.polygons_triangulated
+            read.faces, read.polygons_triangulated
         );
     }
     row(&mut s, "vertices", r.vertices.to_string());
     row(&mut s, "faces", faces);
-    if r.read.duplicates_merged > 0 {
+    if read.duplicates_merged > 0 {
         row(
             &mut s,
             "merged on reading",
-            format!("{} duplicate STL corners", r.read.duplicates_merged),
+            format!("{} duplicate STL corners", read.duplicates_merged),
         );
     }
     let attrs: Vec<&str> = [
@@ -523,25 +571,47 @@ pub fn text(r: &Report) -> String {
             r.front.reason
         ),
     );
-    if !r.read.skipped.is_empty() {
-        row(&mut s, "not kept from the file", r.read.skipped.join("; "));
+    if !read.skipped.is_empty() {
+        row(&mut s, "not kept from the file", read.skipped.join("; "));
     }
     s
 }
 
 /// Run `bodymark info`.
 pub fn run(args: Args, _g: &Global) -> anyhow::Result<()> {
-    let (mesh, read) = io::read_with_info(&args.mesh).map_err(|e| read_error(&args.mesh, e))?;
+    let scan = io::read_scan(&args.mesh).map_err(|e| read_error(&args.mesh, e))?;
     let bytes = std::fs::metadata(&args.mesh).map(|m| m.len()).unwrap_or(0);
-    let r = report(
-        args.mesh.clone(),
-        bytes,
-        &mesh,
-        read,
-        args.units,
-        args.up,
-        args.front,
-    );
+    let r = match scan {
+        io::Scan::Mesh(mesh, read) => report(
+            args.mesh.clone(),
+            bytes,
+            &mesh,
+            Some(read),
+            args.units,
+            args.up,
+            args.front,
+        ),
+        io::Scan::Cloud(points, info) => {
+            let label = args.mesh.display().to_string();
+            let scan = bodymark_api::scan::Scan::from_cloud(
+                points,
+                info,
+                &bodymark_cloud::ReconstructOptions::default(),
+                &label,
+            )?;
+            let mut r = report(
+                args.mesh.clone(),
+                bytes,
+                &scan.mesh,
+                None,
+                args.units,
+                args.up,
+                args.front,
+            );
+            r.point_cloud = Some(scan.summary(None));
+            r
+        }
+    };
     let out = if args.json {
         serde_json::to_string_pretty(&r)? + "\n"
     } else {

@@ -129,7 +129,7 @@ pub(crate) fn measure_one(
     only: Option<&[String]>,
     on: On,
 ) -> anyhow::Result<Measured> {
-    let scan = bodymark_mesh::io::read(mesh_path)?;
+    let scan = bodymark_api::scan::read(mesh_path)?.mesh;
     let lf = landmarks.map(LandmarkFile::read).transpose()?;
     let lp = landmarks.map(|p| p.display().to_string());
     let guide = lf.as_ref().zip(lp.as_deref());

@@ -358,7 +358,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         );
     }
 
-    let mesh = bodymark_mesh::io::read(&args.mesh)?;
+    let mesh = bodymark_api::scan::read(&args.mesh)?.mesh;
 
     let mut markers = Vec::new();
     let mut sets = Vec::new();

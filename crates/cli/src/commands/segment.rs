@@ -140,7 +140,8 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     for p in [&args.render, &args.frame].into_iter().flatten() {
         check_new(p, args.force)?;
     }
-    let mesh = bodymark_mesh::io::read(&args.mesh)?;
+    let scan = bodymark_api::scan::read(&args.mesh)?;
+    let mesh = &scan.mesh;
     let seg = load_segmenter(
         args.model.as_deref(),
         args.working_vertices,
@@ -151,7 +152,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     for _ in 0..args.repeat {
         let t = Instant::now();
         let r = seg
-            .segment(&mesh)
+            .segment(mesh)
             .with_context(|| format!("cannot segment {}", args.mesh.display()))?;
         let total = t.elapsed().as_secs_f64();
         runs.push((
@@ -165,11 +166,13 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     }
     let r = result.expect("at least one run");
     report(&args.mesh, &r, g);
-    let file = bodymark_api::segment::parts_file(
+    let mut file = bodymark_api::segment::parts_file(
         &r,
         &file_name(&args.mesh),
         args.labels == LabelSet::Parts8,
     );
+    // A point cloud's parts are given per input point.
+    file.labels = scan.labels_on_points(&file.labels);
     file.write(&out, args.force)?;
     if let Some(p) = &args.frame {
         let v = frame_json(&r, &args.mesh);
@@ -180,9 +183,14 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     }
     if !g.quiet {
         outln!(
-            "wrote {} ({} vertices; confidence: segmentation {:.2}, frame {:.2}; {} warning{})",
+            "wrote {} ({} {}; confidence: segmentation {:.2}, frame {:.2}; {} warning{})",
             out.display(),
-            mesh.vertex_count(),
+            file.labels.len(),
+            if scan.is_cloud() {
+                "points"
+            } else {
+                "vertices"
+            },
             r.confidence.segmentation,
             r.confidence.frame,
             r.warnings.len(),

@@ -82,7 +82,7 @@ fn write_page(
     opts: &ViewOptions,
     force: bool,
 ) -> anyhow::Result<Mesh> {
-    let mesh = bodymark_mesh::io::read(mesh_path)?;
+    let mesh = bodymark_api::scan::read(mesh_path)?.mesh;
     let html = bodymark_api::view::page(
         &mesh,
         &file_name(mesh_path),
