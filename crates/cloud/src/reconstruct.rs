@@ -173,8 +173,9 @@ pub fn reconstruct(
     }
     if opts.max_points < 100
         || opts.neighbours < 3
-        || !(opts.radius > 0.0)
-        || opts.cell.is_some_and(|c| !(c > 0.0))
+        || opts.radius.is_nan()
+        || opts.radius <= 0.0
+        || opts.cell.is_some_and(|c| c.is_nan() || c <= 0.0)
     {
         return Err(Error::Input(format!(
             "max_points must be at least 100, target_vertices at least 1,000, neighbours at least 3, radius and cell positive (got {}, {}, {}, {:?})",
@@ -276,7 +277,15 @@ pub fn reconstruct(
     if mesh.faces.is_empty() {
         return Err(Error::Reconstruction("trimming left no surface".into()));
     }
-    let mut mesh = mesh;
+    // Where the sampled region pinches (two cubes sharing only an edge), the contour can meet
+    // itself at a vertex: split such vertices, and drop specks of surface.
+    let repair = bodymark_mesh::repair::RepairOptions {
+        merge_tolerance: 0.0,
+        relocate_spikes: false,
+        ..Default::default()
+    };
+    let (mut mesh, _) = bodymark_mesh::repair::repair(mesh, &repair)
+        .map_err(|e| Error::Reconstruction(format!("cleaning the contour: {e}")))?;
     relax_tangential(&mut mesh, 4);
     let filled = if opts.fill_holes {
         let f = bodymark_mesh::holes::fill_holes_fair(&mut mesh, 50);
@@ -337,5 +346,83 @@ pub fn relax_tangential(mesh: &mut Mesh, iterations: usize) {
             })
             .collect();
         mesh.positions = next;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bodymark_mesh::sample::sample_surface;
+
+    /// Distance from `p` to the torus of radii `r` (tube centre) and `a` (tube) about z.
+    fn torus_distance(p: DVec3, r: f64, a: f64) -> f64 {
+        let q = (p.x * p.x + p.y * p.y).sqrt() - r;
+        (q * q + p.z * p.z).sqrt() - a
+    }
+
+    #[test]
+    fn a_noisy_torus_cloud_becomes_a_closed_torus() {
+        let (r, a) = (1.0, 0.3);
+        let torus = bodymark_mesh::shapes::torus(r, a, 96, 48);
+        let s = sample_surface(&torus, 40_000, 3);
+        // Deterministic noise of ±0.2% of the size along the normal.
+        let pts: Vec<DVec3> = s
+            .iter()
+            .enumerate()
+            .map(|(i, p)| p.position + p.normal * 0.002 * (((i * 7919) % 13) as f64 / 6.0 - 1.0))
+            .collect();
+        for normals in [None, Some(s.iter().map(|p| p.normal).collect::<Vec<_>>())] {
+            let r0 = reconstruct(&pts, normals.as_deref(), &ReconstructOptions::default()).unwrap();
+            let m = &r0.mesh;
+            // Closed, one piece, genus one: χ = V − E + F = 0.
+            assert!(bodymark_mesh::holes::boundary_loops(m).is_empty());
+            let edges = m.face_count() * 3 / 2;
+            let chi = m.vertex_count() as i64 - edges as i64 + m.face_count() as i64;
+            assert_eq!(chi, 0, "Euler characteristic");
+            // On the torus, outward, with its volume.
+            let worst = m
+                .positions
+                .iter()
+                .map(|&p| torus_distance(p, r, a).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                worst < 0.25 * r0.report.cell,
+                "worst {worst} vs cell {}",
+                r0.report.cell
+            );
+            let exact = 2.0 * std::f64::consts::PI.powi(2) * r * a * a;
+            let v = m.signed_volume();
+            assert!((v - exact).abs() / exact < 0.02, "volume {v} vs {exact}");
+            assert_eq!(r0.report.normals == NormalSource::Given, normals.is_some());
+        }
+    }
+
+    #[test]
+    fn bad_clouds_are_refused() {
+        let few = vec![DVec3::ZERO; 50];
+        assert!(
+            matches!(reconstruct(&few, None, &ReconstructOptions::default()), Err(Error::Input(m)) if m.contains("too few"))
+        );
+        let flat: Vec<DVec3> = (0..500)
+            .map(|i| DVec3::new((i % 25) as f64, (i / 25) as f64, 0.0))
+            .collect();
+        assert!(
+            matches!(reconstruct(&flat, None, &ReconstructOptions::default()), Err(Error::Input(m)) if m.contains("flat"))
+        );
+        let mut nan = flat.clone();
+        nan[7].z = f64::NAN;
+        assert!(
+            matches!(reconstruct(&nan, None, &ReconstructOptions::default()), Err(Error::Input(m)) if m.contains("point 7"))
+        );
+        let bad = ReconstructOptions {
+            radius: 0.0,
+            ..Default::default()
+        };
+        let cube: Vec<DVec3> = (0..1000)
+            .map(|i| DVec3::new((i % 10) as f64, ((i / 10) % 10) as f64, (i / 100) as f64))
+            .collect();
+        assert!(
+            matches!(reconstruct(&cube, None, &bad), Err(Error::Input(m)) if m.contains("radius"))
+        );
     }
 }

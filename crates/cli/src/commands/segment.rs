@@ -179,7 +179,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         bodymark_data::format::write_json(p, &v, args.force)?;
     }
     if let Some(p) = &args.render {
-        render_parts(&mesh, &r, &file.mesh, p, args.size, args.force)?;
+        render_parts(mesh, &r, &file.mesh, p, args.size, args.force)?;
     }
     if !g.quiet {
         outln!(
