@@ -709,7 +709,11 @@ mod tests {
         );
         assert_eq!(l.collisions.len(), 1);
         assert_eq!(l.collisions[0].0, "s");
-        assert_eq!(mesh_stem("a.b.off.GZ"), Some(("a.b".into(), 6)));
+        assert_eq!(
+            mesh_stem("a.b.off.GZ"),
+            Some(("a.b".into(), 2 + MESH_EXTENSIONS.len()))
+        );
+        assert_eq!(mesh_stem("cloud.pcd"), Some(("cloud".into(), 6)));
         assert_eq!(mesh_stem("a.gz"), None);
         // The dataset keeps the preferred file of a stem and reads .gz meshes.
         let ds = Dataset::open(d).unwrap();
