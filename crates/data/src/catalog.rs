@@ -321,6 +321,41 @@ const SEED8: [&str; 8] = [
     "heel_r",
 ];
 
+/// The name a CAESAR `.lnd` file gives the landmark (`acromion_l` → `Lt. Acromion`), where
+/// the CAESAR survey's 73 landmarks have one that means the same point (Blackwell et al.
+/// 2002, CAESAR final report vol. II); `None` for the others (head top, nose, chin, eyes,
+/// axillae, elbow creases, knuckles, waist, navel, knee caps, toes).
+pub fn caesar_name(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "neck_front" => "Suprasternale",
+        "neck_back" => "Cervicale",
+        "crotch" => "Crotch",
+        "ear_l" => "Lt. Tragion",
+        "ear_r" => "Rt. Tragion",
+        "acromion_l" => "Lt. Acromion",
+        "acromion_r" => "Rt. Acromion",
+        "nipple_l" => "Lt. Thelion/Bustpoint",
+        "nipple_r" => "Rt. Thelion/Bustpoint",
+        "elbow_l" => "Lt. Humeral Lateral Epicn",
+        "elbow_r" => "Rt. Humeral Lateral Epicn",
+        "wrist_l" => "Lt. Radial Styloid",
+        "wrist_r" => "Rt. Radial Styloid",
+        "fingertip_l" => "Lt. Dactylion",
+        "fingertip_r" => "Rt. Dactylion",
+        "iliocristale_l" => "Lt. Iliocristale",
+        "iliocristale_r" => "Rt. Iliocristale",
+        "hip_l" => "Lt. Trochanterion",
+        "hip_r" => "Rt. Trochanterion",
+        "knee_inner_l" => "Lt. Knee Crease",
+        "knee_inner_r" => "Rt. Knee Crease",
+        "ankle_l" => "Lt. Lateral Malleolus",
+        "ankle_r" => "Rt. Lateral Malleolus",
+        "heel_l" => "Lt. Calcaneous, Post.",
+        "heel_r" => "Rt. Calcaneous, Post.",
+        _ => return None,
+    })
+}
+
 /// Look a landmark up by name.
 pub fn landmark(name: &str) -> Option<&'static LandmarkDef> {
     LANDMARKS.iter().find(|d| d.name == name)

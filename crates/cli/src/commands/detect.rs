@@ -18,6 +18,10 @@ pub enum Format {
     Csv,
     /// MeshLab's PickedPoints XML (`.pp`).
     Pp,
+    /// CAESAR landmark file (`.lnd`): `index quality vertex x y z value name` in mm, between
+    /// `AUX =` and `END =`, with CAESAR's names where it has the landmark
+    /// (`docs/formats.md`).
+    Lnd,
 }
 
 impl Format {
@@ -26,6 +30,7 @@ impl Format {
             Format::Json => "landmarks.json",
             Format::Csv => "landmarks.csv",
             Format::Pp => "pp",
+            Format::Lnd => "lnd",
         }
     }
     fn from_path(p: &Path) -> Option<Format> {
@@ -36,6 +41,8 @@ impl Format {
             Some(Format::Csv)
         } else if n.ends_with(".pp") {
             Some(Format::Pp)
+        } else if n.ends_with(".lnd") {
+            Some(Format::Lnd)
         } else {
             None
         }
@@ -198,6 +205,24 @@ pub(crate) fn encode(file: &LandmarkFile, format: Format) -> anyhow::Result<Vec<
                 ));
             }
             s.push_str("</PickedPoints>\n");
+            s.into_bytes()
+        }
+        Format::Lnd => {
+            // CAESAR files are in mm; unknown units are written as they are.
+            let to_mm = file.units.to_metres().map_or(1.0, |m| m * 1000.0);
+            let mut s = String::from("AUX =\n");
+            for (i, l) in file.landmarks.iter().enumerate() {
+                let [x, y, z] = l.position.map(|c| c * to_mm);
+                let name = catalog::caesar_name(&l.name).unwrap_or(&l.name);
+                s.push_str(&format!(
+                    "{:>4} {:>3} {:>8} {x:>12.3} {y:>12.3} {z:>12.3} {:>3} {name}\n",
+                    i + 1,
+                    0,
+                    l.vertex.map_or(-1, i64::from),
+                    0
+                ));
+            }
+            s.push_str("END =\n");
             s.into_bytes()
         }
     })
@@ -489,10 +514,11 @@ fn valid_output(path: &Path, format: Format) -> Result<(), String> {
         Format::Json => LandmarkFile::read(path)
             .map(|_| ())
             .map_err(|e| e.to_string()),
-        Format::Csv | Format::Pp => {
+        Format::Csv | Format::Pp | Format::Lnd => {
             let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
             let ok = match format {
                 Format::Csv => text.starts_with("name,x,y,z,vertex,confidence\n"),
+                Format::Lnd => text.starts_with("AUX =\n") && text.trim_end().ends_with("END ="),
                 _ => text.trim_end().ends_with("</PickedPoints>"),
             };
             if ok && text.ends_with('\n') {

@@ -40,6 +40,11 @@ pub struct Args {
     /// Also draw the segmentation (front, side, back in the body frame) to this PNG.
     #[arg(long, value_name = "OUT.png")]
     pub render: Option<PathBuf>,
+    /// Also write the scan coloured by part as a PLY (per-vertex `red green blue` and
+    /// `int label`, the label indexing the parts file's list): the mesh, or a point cloud's
+    /// points. MeshLab and CloudCompare show the colours; `label` is a scalar field there.
+    #[arg(long, value_name = "OUT.ply")]
+    pub ply: Option<PathBuf>,
     /// Height in pixels of each of the three views of --render (width 3/5 of it).
     #[arg(long, value_name = "PX", default_value_t = 600, value_parser = clap::value_parser!(u32).range(100..=4000))]
     pub size: u32,
@@ -130,6 +135,45 @@ pub(crate) fn render_parts(
     Ok(())
 }
 
+/// The scan (a mesh, or a cloud's points) with each vertex coloured by its part
+/// ([`bodymark_render::part_color`]) and labelled with its index in `file.parts`.
+fn write_coloured_parts(
+    scan: &bodymark_api::scan::Scan,
+    file: &bodymark_data::format::PartsFile,
+    out: &Path,
+    force: bool,
+) -> anyhow::Result<()> {
+    let colours: Vec<[u8; 3]> = file
+        .labels
+        .iter()
+        .map(
+            |&l| match usize::try_from(l).ok().and_then(|i| file.parts.get(i)) {
+                Some(name) => bodymark_render::part_color(name),
+                None => bodymark_render::NO_DATA,
+            },
+        )
+        .collect();
+    let base = match &scan.cloud {
+        Some(c) => Mesh {
+            positions: c.points.positions.clone(),
+            ..Default::default()
+        },
+        None => Mesh {
+            positions: scan.mesh.positions.clone(),
+            faces: scan.mesh.faces.clone(),
+            ..Default::default()
+        },
+    };
+    let extras = bodymark_mesh::io::PlyExtras {
+        colors: Some(&colours),
+        labels: Some(&file.labels),
+        ..Default::default()
+    };
+    let bytes = bodymark_mesh::io::encode_ply(&base, &extras)?;
+    bodymark_data::format::write_bytes(out, &bytes, force)?;
+    Ok(())
+}
+
 /// Run `bodymark segment`.
 pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     let out = args
@@ -137,7 +181,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         .clone()
         .unwrap_or_else(|| bodymark_data::format::parts_path(&args.mesh));
     check_new(&out, args.force)?;
-    for p in [&args.render, &args.frame].into_iter().flatten() {
+    for p in [&args.render, &args.frame, &args.ply].into_iter().flatten() {
         check_new(p, args.force)?;
     }
     let scan = bodymark_api::scan::read(&args.mesh)?;
@@ -180,6 +224,9 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     }
     if let Some(p) = &args.render {
         render_parts(mesh, &r, &file.mesh, p, args.size, args.force)?;
+    }
+    if let Some(p) = &args.ply {
+        write_coloured_parts(&scan, &file, p, args.force)?;
     }
     if !g.quiet {
         outln!(
