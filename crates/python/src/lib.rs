@@ -110,15 +110,16 @@ fn i64_bytes<'py>(py: Python<'py>, f: &[[u32; 3]]) -> Bound<'py, PyBytes> {
     PyBytes::new(py, &flat)
 }
 
-/// Read a mesh file: `(vertex bytes, face bytes)` as float64 and int64 rows of 3.
+/// Read a mesh file: `(vertex bytes, face bytes)` as float64 and int64 rows of 3. A point
+/// cloud (`.xyz`, `.pts`, `.pcd`, a PLY of vertices) gives the surface made from it.
 #[pyfunction]
 fn read_mesh<'py>(
     py: Python<'py>,
     path: PathBuf,
 ) -> PyResult<(Bound<'py, PyBytes>, Bound<'py, PyBytes>)> {
     let mesh = py
-        .detach(|| bodymark_mesh::io::read(&path))
-        .map_err(|e| err(e.into()))?;
+        .detach(|| bodymark_api::scan::read(&path).map(|s| s.mesh))
+        .map_err(err)?;
     Ok((f64_bytes(py, &mesh.positions), i64_bytes(py, &mesh.faces)))
 }
 
