@@ -174,6 +174,7 @@ fn finish(
     if let Some(only) = only {
         pred.landmarks.retain(|d| only.contains(&d.name));
     }
+    let hidden = not_visible(&mut pred, mesh);
     if let Some(s) = read_seconds {
         pred.timings.insert(
             0,
@@ -197,7 +198,105 @@ fn finish(
             serde_json::json!(p.display().to_string()),
         );
     }
+    if !hidden.is_empty() {
+        file.extra.insert(
+            "not_visible".into(),
+            serde_json::Value::Array(
+                hidden
+                    .iter()
+                    .map(|(n, d)| serde_json::json!({"name": n, "off_scan": d}))
+                    .collect(),
+            ),
+        );
+    }
     file.extra
         .insert("bodymark_version".into(), serde_json::json!(crate::VERSION));
     file
+}
+
+/// How far from the scan, as a share of its bounding-box diagonal, a method's point may be
+/// before its landmark counts as not seen: 2% (about 4 cm on an adult), beyond the few mm a
+/// working mesh differs from its scan and the caps of the small holes a booth scanner leaves.
+pub const NOT_VISIBLE_FRACTION: f64 = 0.02;
+
+/// Take out of `pred` the landmarks the method placed over a hole of the scan (farther than
+/// [`NOT_VISIBLE_FRACTION`] of the diagonal from it: on the cap of a missing back, a missing
+/// head), with a warning, and return their names and distances. A partial scan thus gets the
+/// landmarks that are on it and a list of those that are not, never a guess on the wrong
+/// side of a hole.
+fn not_visible(pred: &mut bodymark_landmark::Prediction, mesh: &Mesh) -> Vec<(&'static str, f64)> {
+    let Some(bb) = mesh.bounding_box() else {
+        return Vec::new();
+    };
+    let limit = NOT_VISIBLE_FRACTION * bb.diagonal();
+    for d in &pred.landmarks {
+        log::debug!(
+            "{}: {:.4} from the scan (limit {limit:.4})",
+            d.name,
+            d.off_surface
+        );
+    }
+    let hidden: Vec<(&'static str, f64)> = pred
+        .landmarks
+        .iter()
+        .filter(|d| d.off_surface > limit)
+        .map(|d| (d.name, d.off_surface))
+        .collect();
+    if !hidden.is_empty() {
+        pred.landmarks.retain(|d| d.off_surface <= limit);
+        pred.warnings.push(format!(
+            "not visible: {} ({}) fell over holes of the scan, farther than {:.3} units from it; they are listed under not_visible, not guessed",
+            hidden.len(),
+            hidden.iter().map(|h| h.0).collect::<Vec<_>>().join(", "),
+            limit
+        ));
+    }
+    hidden
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bodymark_landmark::{Detection, Prediction};
+    use bodymark_mesh::{shapes, SurfacePoint};
+
+    #[test]
+    fn landmarks_far_over_holes_are_listed_not_kept() {
+        let mesh = shapes::icosphere(1.0, 2);
+        let limit = NOT_VISIBLE_FRACTION * mesh.bounding_box().unwrap().diagonal();
+        let at = |name, off| Detection {
+            name,
+            point: SurfacePoint {
+                face: 0,
+                bary: [1.0, 0.0, 0.0],
+            },
+            position: mesh.positions[mesh.faces[0][0] as usize],
+            vertex: mesh.faces[0][0],
+            confidence: 0.9,
+            off_surface: off,
+        };
+        let mut pred = Prediction {
+            landmarks: vec![
+                at("head_top", 0.0),
+                at("neck_back", 2.0 * limit),
+                at("crotch", 0.5 * limit),
+            ],
+            ..Default::default()
+        };
+        let hidden = not_visible(&mut pred, &mesh);
+        assert_eq!(
+            hidden.iter().map(|h| h.0).collect::<Vec<_>>(),
+            ["neck_back"]
+        );
+        let kept: Vec<&str> = pred.landmarks.iter().map(|d| d.name).collect();
+        assert_eq!(kept, ["head_top", "crotch"]);
+        assert!(pred
+            .warnings
+            .iter()
+            .any(|w| w.contains("not visible") && w.contains("neck_back")));
+        // Nothing over a hole: nothing changes.
+        let before = pred.clone();
+        assert!(not_visible(&mut pred, &mesh).is_empty());
+        assert_eq!(pred, before);
+    }
 }

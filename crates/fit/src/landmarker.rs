@@ -214,6 +214,8 @@ pub fn fit_scan(
                 position: if off_scan { p.fitted } else { p.position },
                 vertex: mesh.nearest_corner(&p.point),
                 confidence: confidence(p.distance * mm),
+                // Over a hole it is the fitted body's own point, not a guess: kept.
+                off_surface: 0.0,
             }
         })
         .collect();

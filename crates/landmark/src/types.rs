@@ -18,6 +18,12 @@ pub struct Detection {
     pub vertex: u32,
     /// Confidence in `[0, 1]`: how much the method trusts this landmark.
     pub confidence: f64,
+    /// How far the method's own point (on its working surface, where the scan's holes are
+    /// capped) was from the input surface it was moved onto, in the input's units; 0 for
+    /// methods that place on the input directly. A landmark placed on a cap over a hole lies
+    /// far from every input point: the scanner did not see it (`bodymark_api` reports it as
+    /// not visible).
+    pub off_surface: f64,
 }
 
 /// Wall-clock time of one stage of a prediction or training run.

@@ -34,6 +34,10 @@ pub struct Augment {
     pub units: bool,
     /// A few small disconnected blobs near the body.
     pub debris: bool,
+    /// A single-view scan: only what one depth camera on this side sees (`front` or
+    /// `back`), the rest removed (its landmarks listed as hidden).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub view: Option<String>,
 }
 
 impl Default for Augment {
@@ -45,6 +49,7 @@ impl Default for Augment {
             rotate: false,
             units: false,
             debris: false,
+            view: None,
         }
     }
 }
@@ -94,10 +99,19 @@ impl Augment {
                 "rotate" => a.rotate = true,
                 "units" => a.units = true,
                 "debris" => a.debris = true,
+                "view" => match val {
+                    Some(v @ ("front" | "back")) => a.view = Some(v.to_string()),
+                    _ => {
+                        return Err(Error::option(
+                            "--augment",
+                            format!("'{item}': use view=front or view=back"),
+                        ))
+                    }
+                },
                 other => {
                     return Err(Error::option(
                         "--augment",
-                        format!("unknown augmentation '{other}'; use noise[=SIGMA_MM], holes[=CAMERAS], rotate, units, debris, all or none"),
+                        format!("unknown augmentation '{other}'; use noise[=SIGMA_MM], holes[=CAMERAS], view=front|back, rotate, units, debris, all or none"),
                     ))
                 }
             }
@@ -113,6 +127,9 @@ impl Augment {
         }
         if self.holes {
             v.push(format!("holes={}", self.cameras));
+        }
+        if let Some(view) = &self.view {
+            v.push(format!("view={view}"));
         }
         if self.rotate {
             v.push("rotate".into());
@@ -432,8 +449,12 @@ impl<'m> Generator<'m> {
         }
 
         let mut hidden = Vec::new();
-        if self.opts.augment.holes {
-            let keep = scanner::visible_faces(&mesh, self.opts.augment.cameras, &mut rng_aug);
+        if self.opts.augment.holes || self.opts.augment.view.is_some() {
+            let keep = match self.opts.augment.view.as_deref() {
+                Some("back") => scanner::single_view(&mesh, std::f64::consts::FRAC_PI_2),
+                Some(_) => scanner::single_view(&mesh, -std::f64::consts::FRAC_PI_2),
+                None => scanner::visible_faces(&mesh, self.opts.augment.cameras, &mut rng_aug),
+            };
             let (sub, old_of_new) = mesh.submesh(|f| keep[f]);
             let mut new_of_old = vec![u32::MAX; mesh.vertex_count()];
             for (n, &o) in old_of_new.iter().enumerate() {

@@ -14,6 +14,28 @@ const H: usize = 384;
 /// test (within 4 mm) of at least one camera it faces. Soles, the top of the head, armpits
 /// and the crotch are typically not seen.
 pub fn visible_faces<R: Rng>(mesh: &Mesh, cameras: usize, rng: &mut R) -> Vec<bool> {
+    let start: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+    let n = cameras.max(1);
+    let views: Vec<(f64, f64)> = (0..n)
+        .map(|k| {
+            (
+                start + std::f64::consts::TAU * k as f64 / n as f64,
+                if k % 2 == 0 { 0.45 } else { 0.85 },
+            )
+        })
+        .collect();
+    visible_from(mesh, &views)
+}
+
+/// Visibility of each face from one side only, as a single depth camera (or a handheld scan
+/// from one side) sees the body: two cameras at hip and head height at `azimuth` (radians
+/// about Z; the synthetic bodies face −Y, so −π/2 is the front and π/2 the back).
+pub fn single_view(mesh: &Mesh, azimuth: f64) -> Vec<bool> {
+    visible_from(mesh, &[(azimuth, 0.45), (azimuth, 0.85)])
+}
+
+/// Visibility from cameras at `(azimuth, height as a share of the body's)` on the ring.
+fn visible_from(mesh: &Mesh, views: &[(f64, f64)]) -> Vec<bool> {
     let nf = mesh.faces.len();
     let mut keep = vec![false; nf];
     let Some(bb) = mesh.bounding_box() else {
@@ -22,7 +44,6 @@ pub fn visible_faces<R: Rng>(mesh: &Mesh, cameras: usize, rng: &mut R) -> Vec<bo
     let centre = bb.center();
     let height = bb.extent().z.max(1e-6);
     let dist = 1.1 * height + 0.5 * bb.extent().x.max(bb.extent().y);
-    let start: f64 = rng.random_range(0.0..std::f64::consts::TAU);
     let normals = mesh.face_normals();
     let cents: Vec<DVec3> = (0..nf)
         .map(|f| {
@@ -30,9 +51,8 @@ pub fn visible_faces<R: Rng>(mesh: &Mesh, cameras: usize, rng: &mut R) -> Vec<bo
             (a + b + c) / 3.0
         })
         .collect();
-    for k in 0..cameras.max(1) {
-        let az = start + std::f64::consts::TAU * k as f64 / cameras.max(1) as f64;
-        let z = bb.min.z + height * if k % 2 == 0 { 0.45 } else { 0.85 };
+    for &(az, at) in views {
+        let z = bb.min.z + height * at;
         let eye = DVec3::new(centre.x + dist * az.cos(), centre.y + dist * az.sin(), z);
         let fwd = (DVec3::new(centre.x, centre.y, z) - eye).normalize();
         let right = fwd.cross(DVec3::Z).normalize();
@@ -133,4 +153,47 @@ pub fn add_debris<R: Rng>(mesh: &mut Mesh, labels: &mut Vec<i32>, rng: &mut R) {
         labels.extend(std::iter::repeat_n(-1, s.positions.len()));
     }
     mesh.normals = None;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_single_front_view_sees_the_front_only() {
+        let mut sphere = shapes::icosphere(0.5, 4);
+        // Stand it up as a body would: 1.7 tall.
+        for p in &mut sphere.positions {
+            p.z = (p.z + 0.5) * 1.7;
+        }
+        let normals = sphere.face_normals();
+        let front = single_view(&sphere, -std::f64::consts::FRAC_PI_2);
+        let back = single_view(&sphere, std::f64::consts::FRAC_PI_2);
+        let facing = |keep: &[bool], dir: f64| {
+            let (mut toward, mut away) = (0, 0);
+            for (f, &k) in keep.iter().enumerate() {
+                if k {
+                    if normals[f].y * dir > 0.0 {
+                        toward += 1;
+                    } else {
+                        away += 1;
+                    }
+                }
+            }
+            (toward, away)
+        };
+        let (t, a) = facing(&front, -1.0);
+        assert!(
+            t > sphere.faces.len() / 5 && a * 50 < t,
+            "front: {t} toward, {a} away"
+        );
+        let (t, a) = facing(&back, 1.0);
+        assert!(
+            t > sphere.faces.len() / 5 && a * 50 < t,
+            "back: {t} toward, {a} away"
+        );
+        assert!(
+            front.iter().zip(&back).filter(|(a, b)| **a && **b).count() * 20 < sphere.faces.len()
+        );
+    }
 }

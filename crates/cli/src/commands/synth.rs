@@ -38,7 +38,8 @@ pub struct Args {
     #[arg(long, value_name = "FAMILY,...", default_value = "all")]
     pub poses: String,
     /// Scanner-like augmentation, comma-separated: noise[=SIGMA_MM] (default 1 mm),
-    /// holes[=CAMERAS] (default 6), rotate, units, debris; `all` or `none` (default).
+    /// holes[=CAMERAS] (default 6), view=front|back (a single-view scan: only what one depth
+    /// camera on that side sees), rotate, units, debris; `all` or `none` (default).
     #[arg(long, value_name = "LIST", default_value = "none")]
     pub augment: String,
     /// Skinning: lbs (linear blend, default) or dqs (dual quaternions).

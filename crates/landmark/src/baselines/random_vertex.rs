@@ -138,6 +138,7 @@ impl Landmarker for RandomVertex {
                     position: mesh.positions[v as usize],
                     vertex: v,
                     confidence: 0.0,
+                    off_surface: 0.0,
                 }
             })
             .collect();

@@ -510,6 +510,7 @@ impl Landmarker for TemplateNn {
                     position: hit.position,
                     vertex: mesh.nearest_corner(&hit.point),
                     confidence,
+                    off_surface: 0.0,
                 })
             })
             .collect();

@@ -1140,12 +1140,14 @@ impl HeatKp {
             let Some(point) = back.project(x) else {
                 continue;
             };
+            let position = body.input.point_at(&point);
             landmarks.push(Detection {
                 name,
                 point,
-                position: body.input.point_at(&point),
+                position,
                 vertex: body.input.nearest_corner(&point),
                 confidence: p.clamp(0.0, 1.0),
+                off_surface: (position - x).length(),
             });
         }
         let mut warnings = Vec::new();

@@ -1458,12 +1458,14 @@ impl Kcca {
             let Some(point) = back.project(x) else {
                 continue;
             };
+            let position = body.input.point_at(&point);
             landmarks.push(Detection {
                 name,
                 point,
-                position: body.input.point_at(&point),
+                position,
                 vertex: body.input.nearest_corner(&point),
                 confidence: conf.clamp(0.0, 1.0),
+                off_surface: (position - x).length(),
             });
         }
         if landmarks.is_empty() {

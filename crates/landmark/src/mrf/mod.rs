@@ -1293,12 +1293,14 @@ impl Mrf {
             let Some(point) = back.project(x) else {
                 continue;
             };
+            let position = body.input.point_at(&point);
             landmarks.push(Detection {
                 name,
                 point,
-                position: body.input.point_at(&point),
+                position,
                 vertex: body.input.nearest_corner(&point),
                 confidence: inf.confidence[i],
+                off_surface: (position - x).length(),
             });
         }
         timings.push(StageTime {

@@ -825,12 +825,14 @@ impl Phds {
             let Some(point) = back.project(x) else {
                 continue;
             };
+            let position = input.point_at(&point);
             landmarks.push(Detection {
                 name,
                 point,
-                position: input.point_at(&point),
+                position,
                 vertex: input.nearest_corner(&point),
                 confidence,
+                off_surface: (position - x).length(),
             });
         }
         if !missing_parts.is_empty() {

@@ -292,6 +292,7 @@ impl Landmarker for Scan {
                         position,
                         vertex,
                         confidence: c * if sided { cs * cf } else { cs },
+                        off_surface: 0.0,
                     });
                 }
                 None => warnings.push(format!("scan: no slice to place {name} on")),
