@@ -398,6 +398,47 @@ mod tests {
     }
 
     #[test]
+    fn scattered_outliers_do_not_change_the_surface() {
+        let (r, a) = (1.0, 0.3);
+        let torus = bodymark_mesh::shapes::torus(r, a, 96, 48);
+        let s = sample_surface(&torus, 30_000, 4);
+        let mut pts: Vec<DVec3> = s.iter().map(|p| p.position).collect();
+        // 1% of the points scattered through the box around the torus, away from it.
+        let mut k = 0u64;
+        while pts.len() < 30_300 {
+            k += 1;
+            let h = |m: u64| ((k.wrapping_mul(m) >> 7) % 10_000) as f64 / 10_000.0;
+            let p = DVec3::new(
+                3.0 * h(2_654_435_761) - 1.5,
+                3.0 * h(40_503) - 1.5,
+                1.5 * h(97_787) - 0.75,
+            );
+            if torus_distance(p, r, a).abs() > 0.15 {
+                pts.push(p);
+            }
+        }
+        let rec = reconstruct(&pts, None, &ReconstructOptions::default()).unwrap();
+        assert!(
+            rec.report.outliers >= 250,
+            "{} outliers removed",
+            rec.report.outliers
+        );
+        let m = &rec.mesh;
+        let worst = m
+            .positions
+            .iter()
+            .map(|&p| torus_distance(p, r, a).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 0.5 * rec.report.cell,
+            "worst {worst} vs cell {}",
+            rec.report.cell
+        );
+        let exact = 2.0 * std::f64::consts::PI.powi(2) * r * a * a;
+        assert!((m.signed_volume() - exact).abs() / exact < 0.03);
+    }
+
+    #[test]
     fn bad_clouds_are_refused() {
         let few = vec![DVec3::ZERO; 50];
         assert!(
