@@ -174,7 +174,15 @@ fn finish(
     if let Some(only) = only {
         pred.landmarks.retain(|d| only.contains(&d.name));
     }
-    let hidden = not_visible(&mut pred, mesh);
+    let mut hidden: Vec<serde_json::Value> = not_visible(&mut pred, mesh)
+        .into_iter()
+        .map(|(n, d)| serde_json::json!({"name": n, "reason": "over a hole of the scan", "off_scan": d}))
+        .collect();
+    hidden.extend(
+        single_view(&mut pred, mesh)
+            .into_iter()
+            .map(|(n, c)| serde_json::json!({"name": n, "reason": "faces away from the single view", "facing": c})),
+    );
     if let Some(s) = read_seconds {
         pred.timings.insert(
             0,
@@ -199,15 +207,8 @@ fn finish(
         );
     }
     if !hidden.is_empty() {
-        file.extra.insert(
-            "not_visible".into(),
-            serde_json::Value::Array(
-                hidden
-                    .iter()
-                    .map(|(n, d)| serde_json::json!({"name": n, "off_scan": d}))
-                    .collect(),
-            ),
-        );
+        file.extra
+            .insert("not_visible".into(), serde_json::Value::Array(hidden));
     }
     file.extra
         .insert("bodymark_version".into(), serde_json::json!(crate::VERSION));
@@ -252,6 +253,128 @@ fn not_visible(pred: &mut bodymark_landmark::Prediction, mesh: &Mesh) -> Vec<(&'
         ));
     }
     hidden
+}
+
+/// How open a scan must be to count as seen from one side: the length of its area-weighted
+/// mean face normal, 0 for a closed surface, about 0.5 for a front-only depth scan of a body
+/// (a booth scan with its soles, crotch and armpits missing stays under 0.1).
+pub const SINGLE_VIEW_OPENNESS: f64 = 0.3;
+
+/// On a single-view scan, a landmark counts as seen when its canonical normal
+/// ([`bodymark_data::catalog::canonical_normal`], in the frame its own landmarks give) faces
+/// the camera by at least this cosine.
+pub const FACING_COSINE: f64 = 0.4;
+
+/// Take out of `pred`, on a scan seen from one side (a front-only or back-only depth scan), the
+/// landmarks whose surface faces away from that side, with a warning; return their names and
+/// how much they face the camera. The camera's side is the scan's mean face normal; the body's
+/// frame comes from the landmarks (up from the feet to the head top, left from the right
+/// acromion or hip to the left one). Nothing changes on a closed or booth scan.
+fn single_view(pred: &mut bodymark_landmark::Prediction, mesh: &Mesh) -> Vec<(&'static str, f64)> {
+    use bodymark_mesh::DVec3;
+    let (mut sum, mut area) = (DVec3::ZERO, 0.0);
+    for f in 0..mesh.face_count() {
+        let [a, b, c] = mesh.triangle(f);
+        let cr = (b - a).cross(c - a);
+        if cr.is_finite() {
+            sum += cr * 0.5;
+            area += cr.length() * 0.5;
+        }
+    }
+    if area.is_nan() || area <= 0.0 || sum.length() / area < SINGLE_VIEW_OPENNESS {
+        return Vec::new();
+    }
+    let camera = sum.normalize();
+    let at = |n: &str| pred.get(n).map(|d| d.position);
+    let mean = |names: &[&str]| {
+        let p: Vec<DVec3> = names.iter().filter_map(|n| at(n)).collect();
+        (!p.is_empty()).then(|| p.iter().sum::<DVec3>() / p.len() as f64)
+    };
+    let pair = |l: &str, r: &str| Some(at(l)? - at(r)?);
+    let frame = (|| {
+        let up = (at("head_top")?
+            - mean(&["toe_l", "toe_r", "heel_l", "heel_r", "ankle_l", "ankle_r"])?)
+        .try_normalize()?;
+        let lr = pair("acromion_l", "acromion_r")
+            .or_else(|| pair("hip_l", "hip_r"))
+            .or_else(|| pair("ear_l", "ear_r"))?;
+        let left = (lr - up * lr.dot(up)).try_normalize()?;
+        Some((left, left.cross(up), up))
+    })();
+    let Some((mut left, mut front, up)) = frame else {
+        pred.warnings.push(
+            "the scan looks seen from one side only, but its landmarks give no body frame: which landmarks it shows is not known".into(),
+        );
+        return Vec::new();
+    };
+    // Which side the camera is on, from the shape alone (a half shell can fool the
+    // detector's sides): seen from the front, the feet reach far towards the camera beyond
+    // the shins (the toes); seen from the back, the heels do not pass the calves.
+    if let Some(seen_from_front) = toes_towards(mesh, camera, up) {
+        if seen_from_front != (camera.dot(front) >= 0.0) {
+            left = -left;
+            front = -front;
+        }
+    }
+    let facing = |name: &str| {
+        bodymark_data::catalog::canonical_normal(name)
+            .map(|n| (left * n[0] + front * n[1] + up * n[2]).dot(camera))
+    };
+    let hidden: Vec<(&'static str, f64)> = pred
+        .landmarks
+        .iter()
+        .filter_map(|d| {
+            facing(d.name)
+                .filter(|&c| c < FACING_COSINE)
+                .map(|c| (d.name, c))
+        })
+        .collect();
+    if !hidden.is_empty() {
+        pred.landmarks
+            .retain(|d| facing(d.name).is_none_or(|c| c >= FACING_COSINE));
+        let side = if camera.dot(front) >= 0.0 {
+            "front"
+        } else {
+            "back"
+        };
+        pred.warnings.push(format!(
+            "a single-view scan (from the {side}): {} landmark(s) on surfaces facing away from it are listed under not_visible, not guessed: {}",
+            hidden.len(),
+            hidden.iter().map(|h| h.0).collect::<Vec<_>>().join(", ")
+        ));
+    }
+    hidden
+}
+
+/// Whether the feet of `mesh` reach towards `camera` beyond its shins by more than 3% of
+/// the height (toes seen from the front), or not (heels seen from the back); `None` when the
+/// slices are empty.
+fn toes_towards(
+    mesh: &Mesh,
+    camera: bodymark_mesh::DVec3,
+    up: bodymark_mesh::DVec3,
+) -> Option<bool> {
+    let heights: Vec<f64> = mesh.positions.iter().map(|p| p.dot(up)).collect();
+    let (lo, hi) = heights
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| {
+            (a.min(h), b.max(h))
+        });
+    let tall = hi - lo;
+    if tall.is_nan() || tall <= 0.0 {
+        return None;
+    }
+    let reach = |from: f64, to: f64| {
+        mesh.positions
+            .iter()
+            .zip(&heights)
+            .filter(|(_, &h)| h >= lo + from * tall && h <= lo + to * tall)
+            .map(|(p, _)| p.dot(camera))
+            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
+    };
+    let feet = reach(0.0, 0.06)?;
+    let shins = reach(0.15, 0.25)?;
+    Some(feet - shins > 0.03 * tall)
 }
 
 #[cfg(test)]

@@ -151,3 +151,61 @@ fn bad_point_clouds_are_named_not_panics() {
         assert!(!d.join("x.json").exists());
     }
 }
+
+#[test]
+fn a_front_only_scan_returns_no_landmark_of_the_back() {
+    if !common::have_assets() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let o = bodymark(
+        &[
+            "synth",
+            "--count",
+            "6",
+            "--seed",
+            "902",
+            "--poses",
+            "standing",
+            "--augment",
+            "view=front,noise",
+            "-o",
+            "front",
+            "-q",
+        ],
+        d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Half shells that the segmenter cannot take for a body are refused (and listed); the
+    // others must not return what the camera could not see.
+    let _ = bodymark(&["detect", "front", "--out", "pred", "-q"], d);
+    let mut answered = 0;
+    for i in 0..6 {
+        let p = d.join(format!("pred/{i:06}.landmarks.json"));
+        if !p.exists() {
+            continue;
+        }
+        answered += 1;
+        let f = read_landmarks(&p);
+        let hidden = f
+            .extra
+            .get("not_visible")
+            .and_then(|v| v.as_array())
+            .expect("not_visible");
+        assert!(hidden.len() >= 10, "{i}: only {} not visible", hidden.len());
+        for l in &f.landmarks {
+            let n = bodymark_data::catalog::canonical_normal(&l.name).unwrap();
+            assert!(
+                n[1] > -0.2,
+                "{i}: {} (facing the back) returned as visible",
+                l.name
+            );
+        }
+        assert!(f
+            .landmarks
+            .iter()
+            .any(|l| l.name == "navel" || l.name == "nose_tip"));
+    }
+    assert!(answered >= 1, "no front-only scan was answered");
+}

@@ -356,6 +356,62 @@ pub fn caesar_name(name: &str) -> Option<&'static str> {
     })
 }
 
+/// The outward surface normal at each landmark in the body frame (`[left, front, up]`, unit),
+/// in the standing reference posture: the mean over 20 synthetic standing bodies
+/// (`bodymark synth --seed 901 --poses standing`) of the normals within 2 cm of the
+/// ground-truth point. The arm landmarks vary with the arm's pose (their normals agree to
+/// 0.5–0.75 across the bodies, the others to 0.87–1). `detect` uses it to tell which
+/// landmarks a single-view scan cannot have seen.
+pub fn canonical_normal(name: &str) -> Option<[f64; 3]> {
+    Some(match name {
+        "head_top" => [0.01, 0.03, 1.00],
+        "nose_tip" => [0.00, 0.82, -0.57],
+        "mouth" => [-0.01, 0.75, -0.67],
+        "chin" => [-0.01, 0.63, -0.78],
+        "neck_front" => [0.00, 0.99, 0.12],
+        "neck_back" => [0.01, -0.90, 0.44],
+        "navel" => [-0.01, 1.00, 0.09],
+        "crotch" => [-0.03, -0.21, -0.98],
+        "eye_l" => [0.22, 0.96, -0.18],
+        "eye_r" => [-0.23, 0.96, -0.17],
+        "ear_l" => [0.96, 0.13, -0.25],
+        "ear_r" => [-0.97, 0.12, -0.22],
+        "acromion_l" => [0.43, 0.09, 0.90],
+        "acromion_r" => [-0.44, 0.10, 0.89],
+        "axilla_l" => [0.52, 0.53, -0.67],
+        "axilla_r" => [-0.63, 0.65, -0.43],
+        "nipple_l" => [0.40, 0.91, 0.04],
+        "nipple_r" => [-0.42, 0.91, 0.04],
+        "elbow_l" => [0.89, -0.42, 0.20],
+        "elbow_r" => [-0.92, -0.34, 0.19],
+        "elbow_inner_l" => [-0.34, 0.82, 0.47],
+        "elbow_inner_r" => [0.27, 0.84, 0.46],
+        "wrist_l" => [-0.92, 0.24, 0.30],
+        "wrist_r" => [0.92, 0.14, 0.38],
+        "knuckle_l" => [0.80, 0.52, 0.30],
+        "knuckle_r" => [-0.74, 0.61, 0.30],
+        "fingertip_l" => [0.37, 0.77, -0.53],
+        "fingertip_r" => [-0.34, 0.87, -0.35],
+        "waist_l" => [0.98, 0.12, 0.15],
+        "waist_r" => [-0.99, 0.09, 0.14],
+        "iliocristale_l" => [0.96, 0.11, 0.27],
+        "iliocristale_r" => [-0.97, 0.10, 0.20],
+        "hip_l" => [0.97, 0.22, 0.13],
+        "hip_r" => [-0.96, 0.24, 0.17],
+        "knee_l" => [0.33, 0.93, -0.13],
+        "knee_r" => [-0.34, 0.93, -0.15],
+        "knee_inner_l" => [0.09, -0.99, 0.09],
+        "knee_inner_r" => [-0.09, -0.99, 0.11],
+        "ankle_l" => [0.96, -0.28, 0.02],
+        "ankle_r" => [-0.96, -0.27, 0.02],
+        "heel_l" => [-0.05, -0.96, -0.28],
+        "heel_r" => [0.06, -0.96, -0.28],
+        "toe_l" => [-0.11, 0.86, 0.49],
+        "toe_r" => [0.10, 0.88, 0.47],
+        _ => return None,
+    })
+}
+
 /// Look a landmark up by name.
 pub fn landmark(name: &str) -> Option<&'static LandmarkDef> {
     LANDMARKS.iter().find(|d| d.name == name)
@@ -552,6 +608,20 @@ pub fn parts14_mirror(i14: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_landmark_has_a_unit_canonical_normal_mirrored_across_sides() {
+        for d in &LANDMARKS {
+            let n = canonical_normal(d.name).unwrap_or_else(|| panic!("{}", d.name));
+            let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            assert!((len - 1.0).abs() < 0.02, "{}: {len}", d.name);
+            if let Some(m) = d.mirror() {
+                let k = canonical_normal(m).unwrap();
+                // The mirror's left component has the other sign (arms vary more).
+                assert!(n[0] * k[0] <= 0.05, "{} / {m}", d.name);
+            }
+        }
+    }
 
     #[test]
     fn catalog_counts_and_mirrors() {
