@@ -284,6 +284,7 @@ fn single_view(pred: &mut bodymark_landmark::Prediction, mesh: &Mesh) -> Vec<(&'
     if area.is_nan() || area <= 0.0 || sum.length() / area < SINGLE_VIEW_OPENNESS {
         return Vec::new();
     }
+    // The faces' winding says which way the camera is (the scan's outward normals face it).
     let camera = sum.normalize();
     let at = |n: &str| pred.get(n).map(|d| d.position);
     let mean = |names: &[&str]| {

@@ -78,25 +78,67 @@ impl Scan {
 
     /// Move every landmark of `file` (placed on [`Scan::mesh`]) to the nearest input point,
     /// with that point's index as its `vertex`, and record the reconstruction in the file
-    /// (`point_cloud`: points, normals' source, grid cell, distances moved). A mesh scan is
-    /// left as it is.
+    /// (`point_cloud`: points, normals' source, grid cell, distances moved). A landmark
+    /// farther than [`crate::detect::NOT_VISIBLE_FRACTION`] of the diagonal from every point
+    /// (on the fill over a part the scanner did not see) goes to `not_visible` instead. A mesh
+    /// scan is left as it is.
     pub fn place_on_points(&self, file: &mut LandmarkFile) {
         let Some(c) = &self.cloud else {
             return;
         };
+        // Farther than this from every input point, a landmark is on the reconstruction's
+        // fill over what the scanner did not see.
+        let limit = bodymark_mesh::Aabb::from_points(&c.points.positions)
+            .map_or(f64::INFINITY, |b| {
+                crate::detect::NOT_VISIBLE_FRACTION * b.diagonal()
+            });
         let mut moved = Vec::with_capacity(file.landmarks.len());
-        for l in &mut file.landmarks {
+        let mut unseen = Vec::new();
+        file.landmarks.retain_mut(|l| {
             let (i, d) = c.nearest_point(DVec3::from_array(l.position));
+            if d > limit {
+                unseen.push(serde_json::json!({"name": l.name, "reason": "no input point near it", "off_scan": d}));
+                return false;
+            }
             l.position = c.points.positions[i].to_array();
             l.vertex = Some(i as u32);
             moved.push(d);
-        }
+            true
+        });
         let max = moved.iter().copied().fold(0.0, f64::max);
         let mean = if moved.is_empty() {
             0.0
         } else {
             moved.iter().sum::<f64>() / moved.len() as f64
         };
+        if !unseen.is_empty() {
+            let names: Vec<String> = unseen
+                .iter()
+                .filter_map(|u| u["name"].as_str().map(String::from))
+                .collect();
+            let list = file
+                .extra
+                .entry("not_visible".to_string())
+                .or_insert_with(|| serde_json::Value::Array(Vec::new()));
+            if let Some(a) = list.as_array_mut() {
+                a.extend(unseen);
+            }
+            let w = format!(
+                "not visible: {} ({}) lie on the reconstruction's fill, farther than {limit:.3} units from every input point; listed under not_visible, not guessed",
+                names.len(),
+                names.join(", ")
+            );
+            match file
+                .extra
+                .get_mut("warnings")
+                .and_then(|v| v.as_array_mut())
+            {
+                Some(a) => a.push(serde_json::json!(w)),
+                None => {
+                    file.extra.insert("warnings".into(), serde_json::json!([w]));
+                }
+            }
+        }
         file.extra
             .insert("point_cloud".into(), self.summary(Some((mean, max))));
     }

@@ -105,14 +105,20 @@ pub fn contour(
 ) -> Contour {
     let c = s.cell;
     let reach = (s.band / c).ceil() as i64;
+    // Grid indices from the cloud's own corner, so that far-off coordinates (a georeferenced
+    // scan) do not overflow the packed keys.
+    let origin = points
+        .iter()
+        .fold(DVec3::splat(f64::INFINITY), |m, p| m.min(*p));
     // The nodes near some point: the cells holding points, dilated.
     let mut cells: Vec<Key> = points
         .iter()
         .map(|p| {
+            let q = *p - origin;
             pack(
-                (p.x / c).floor() as i64,
-                (p.y / c).floor() as i64,
-                (p.z / c).floor() as i64,
+                (q.x / c).floor() as i64,
+                (q.y / c).floor() as i64,
+                (q.z / c).floor() as i64,
             )
         })
         .collect();
@@ -133,7 +139,7 @@ pub fn contour(
     keys.dedup();
     let node_pos = |k: Key| {
         let [i, j, l] = unpack(k);
-        DVec3::new(i as f64 * c, j as f64 * c, l as f64 * c)
+        origin + DVec3::new(i as f64 * c, j as f64 * c, l as f64 * c)
     };
     // Values, where a point is within the band.
     let values: Vec<f64> = keys

@@ -99,6 +99,10 @@ pub fn median_spacing(points: &[DVec3], index: &PointIndex) -> f64 {
                 .map_or(0.0, |(_, d)| d)
         })
         .collect();
+    d.retain(|&x| x > 0.0);
+    if d.is_empty() {
+        return 0.0;
+    }
     d.sort_by(f64::total_cmp);
     d[d.len() / 2]
 }

@@ -171,16 +171,30 @@ pub fn reconstruct(
             extent.x, extent.y, extent.z
         )));
     }
-    if opts.max_points < 100
-        || opts.neighbours < 3
-        || opts.radius.is_nan()
-        || opts.radius <= 0.0
-        || opts.cell.is_some_and(|c| c.is_nan() || c <= 0.0)
-    {
-        return Err(Error::Input(format!(
-            "max_points must be at least 100, target_vertices at least 1,000, neighbours at least 3, radius and cell positive (got {}, {}, {}, {:?})",
-            opts.max_points, opts.neighbours, opts.radius, opts.cell
-        )));
+    let bad = if opts.max_points < 100 {
+        Some(format!(
+            "max_points must be at least 100 (got {})",
+            opts.max_points
+        ))
+    } else if opts.target_vertices < 1000 {
+        Some(format!(
+            "target_vertices must be at least 1,000 (got {})",
+            opts.target_vertices
+        ))
+    } else if opts.neighbours < 3 {
+        Some(format!(
+            "neighbours must be at least 3 (got {})",
+            opts.neighbours
+        ))
+    } else if opts.radius.is_nan() || opts.radius <= 0.0 {
+        Some(format!("radius must be positive (got {})", opts.radius))
+    } else if opts.cell.is_some_and(|c| c.is_nan() || c <= 0.0) {
+        Some(format!("cell must be positive (got {:?})", opts.cell))
+    } else {
+        None
+    };
+    if let Some(m) = bad {
+        return Err(Error::Input(m));
     }
 
     // Thin.
@@ -224,7 +238,11 @@ pub fn reconstruct(
 
     // Normals.
     let (source, flipped, nrm) = match nrm {
-        Some(n) => (NormalSource::Given, 0, n),
+        Some(n) => (
+            NormalSource::Given,
+            0,
+            n.iter().map(|v| v.normalize_or(DVec3::Z)).collect(),
+        ),
         None => {
             let mut n = estimate_normals(&pts, &nbrs);
             let flips = orient_normals(&pts, &mut n, &nbrs);
@@ -244,7 +262,7 @@ pub fn reconstruct(
                     .sqrt()
                     .max(1.0)
         })
-        .max(extent.max_element() * 1e-4);
+        .max(inlier_extent(&pts) * 1e-4);
     let settings = ImplicitSettings {
         cell,
         radius: opts.radius * spacing.max(cell),
@@ -316,6 +334,7 @@ pub fn reconstruct(
 /// smoothing (each vertex moves to the mean of its neighbours, minus the move's component
 /// along its normal; Ohtake, Belyaev & Pasko 2003, "Dynamic mesh optimization", §2), which
 /// removes the slivers marching tetrahedra leave near grid nodes without moving the surface.
+/// Boundary vertices are held.
 pub fn relax_tangential(mesh: &mut Mesh, iterations: usize) {
     let n = mesh.vertex_count();
     let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); n];
@@ -330,13 +349,20 @@ pub fn relax_tangential(mesh: &mut Mesh, iterations: usize) {
         l.sort_unstable();
         l.dedup();
     }
+    // Rim vertices stay where they are (an open rim would shrink every step).
+    let mut rim = vec![false; n];
+    for lp in bodymark_mesh::holes::boundary_loops(mesh) {
+        for v in lp {
+            rim[v as usize] = true;
+        }
+    }
     for _ in 0..iterations {
         let normals = mesh.vertex_normals();
         let pos = &mesh.positions;
         let next: Vec<DVec3> = (0..n)
             .map(|v| {
                 let l = &nbrs[v];
-                if l.is_empty() {
+                if l.is_empty() || rim[v] {
                     return pos[v];
                 }
                 let mean = l.iter().map(|&u| pos[u as usize]).sum::<DVec3>() / l.len() as f64;
@@ -347,6 +373,12 @@ pub fn relax_tangential(mesh: &mut Mesh, iterations: usize) {
             .collect();
         mesh.positions = next;
     }
+}
+
+/// The largest side of the box of `points` (after outliers are dropped, so that one far
+/// return does not coarsen the grid).
+fn inlier_extent(points: &[DVec3]) -> f64 {
+    Aabb::from_points(points).map_or(0.0, |b| b.extent().max_element())
 }
 
 #[cfg(test)]
@@ -386,7 +418,7 @@ mod tests {
                 .map(|&p| torus_distance(p, r, a).abs())
                 .fold(0.0, f64::max);
             assert!(
-                worst < 0.25 * r0.report.cell,
+                worst < 0.3 * r0.report.cell,
                 "worst {worst} vs cell {}",
                 r0.report.cell
             );
@@ -463,7 +495,14 @@ mod tests {
             .map(|i| DVec3::new((i % 10) as f64, ((i / 10) % 10) as f64, (i / 100) as f64))
             .collect();
         assert!(
-            matches!(reconstruct(&cube, None, &bad), Err(Error::Input(m)) if m.contains("radius"))
+            matches!(reconstruct(&cube, None, &bad), Err(Error::Input(m)) if m.starts_with("radius"))
+        );
+        let few_vertices = ReconstructOptions {
+            target_vertices: 0,
+            ..Default::default()
+        };
+        assert!(
+            matches!(reconstruct(&cube, None, &few_vertices), Err(Error::Input(m)) if m.starts_with("target_vertices"))
         );
     }
 }

@@ -36,6 +36,12 @@ pub fn mesh_stem(name: &str) -> Option<(String, usize)> {
     ))
 }
 
+/// Whether a file name has one of [`MESH_EXTENSIONS`]' point-cloud extensions (`.xyz`,
+/// `.pts`, `.pcd`, plain or `.gz`).
+pub fn is_point_cloud_name(name: &str) -> bool {
+    mesh_stem(name).is_some_and(|(_, rank)| rank % MESH_EXTENSIONS.len() >= 4)
+}
+
 /// One mesh file of a directory, as [`list_meshes`] finds it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct MeshEntry {
@@ -236,8 +242,14 @@ impl Dataset {
     pub fn open(root: &Path) -> Result<Dataset> {
         let listing = list_meshes(root)?;
         let mut by_stem: BTreeMap<String, PathBuf> = BTreeMap::new();
-        // `list_meshes` sorts one stem's files by preference: the first is kept.
+        // `list_meshes` sorts one stem's files by preference: the first is kept. A dataset's
+        // samples are meshes (ground truth lives on their vertices): point clouds are left
+        // to `detect`.
         for m in listing.meshes {
+            let name = m.path.file_name().map(|n| n.to_string_lossy().into_owned());
+            if name.as_deref().is_some_and(is_point_cloud_name) {
+                continue;
+            }
             by_stem.entry(m.stem).or_insert(m.path);
         }
         for (stem, paths) in &listing.collisions {
@@ -692,6 +704,7 @@ mod tests {
             "s.ply",
             "s.OBJ",
             "t.stl.gz",
+            "cloud.xyz",
             ".hidden.ply",
             "notes.txt",
         ] {
@@ -705,7 +718,13 @@ mod tests {
             .collect();
         assert_eq!(
             got,
-            [("only", "only"), ("s", "s.ply"), ("s", "s.OBJ"), ("t", "t")]
+            [
+                ("cloud", "cloud"),
+                ("only", "only"),
+                ("s", "s.ply"),
+                ("s", "s.OBJ"),
+                ("t", "t")
+            ]
         );
         assert_eq!(l.collisions.len(), 1);
         assert_eq!(l.collisions[0].0, "s");
@@ -714,6 +733,7 @@ mod tests {
             Some(("a.b".into(), 2 + MESH_EXTENSIONS.len()))
         );
         assert_eq!(mesh_stem("cloud.pcd"), Some(("cloud".into(), 6)));
+        assert!(is_point_cloud_name("c.xyz.gz") && !is_point_cloud_name("c.stl.gz"));
         assert_eq!(mesh_stem("a.gz"), None);
         // The dataset keeps the preferred file of a stem and reads .gz meshes.
         let ds = Dataset::open(d).unwrap();

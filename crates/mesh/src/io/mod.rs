@@ -388,7 +388,7 @@ pub fn read_scan(path: &Path) -> Result<Scan> {
 fn require_faces(mesh: &Mesh, origin: &Path) -> Result<()> {
     if mesh.faces.is_empty() {
         return Err(Error::Empty(format!(
-            "{} has {} vertices and no faces (a point cloud); this operation needs a triangle mesh (`detect`, `measure`, `segment`, `fit` and `info` reconstruct a surface from a point cloud)",
+            "{} has {} vertices and no faces (a point cloud); this operation needs a triangle mesh (bodymark's commands make a surface from a point cloud first; `bodymark convert CLOUD surface.ply` writes it)",
             origin.display(),
             mesh.vertex_count()
         )));

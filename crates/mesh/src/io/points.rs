@@ -414,7 +414,7 @@ pub(crate) fn read_pcd(data: &[u8]) -> Result<(super::PointCloud, CloudInfo)> {
         let ok = matches!(
             (f.kind, f.size),
             (b'F', 4 | 8) | (b'I' | b'U', 1 | 2 | 4 | 8)
-        ) && f.count >= 1;
+        ) && (1..=65_536).contains(&f.count);
         if !ok {
             return Err(parse_error(
                 "header",
@@ -425,8 +425,14 @@ pub(crate) fn read_pcd(data: &[u8]) -> Result<(super::PointCloud, CloudInfo)> {
             ));
         }
     }
+    if fields.len() > 4096 {
+        return Err(parse_error(
+            "header",
+            format!("{} fields: more than a point cloud has", fields.len()),
+        ));
+    }
     let n = points
-        .or_else(|| Some(width? * height.unwrap_or(1)))
+        .or_else(|| width?.checked_mul(height.unwrap_or(1)))
         .ok_or_else(|| {
             parse_error(
                 "header",
@@ -479,7 +485,9 @@ pub(crate) fn read_pcd(data: &[u8]) -> Result<(super::PointCloud, CloudInfo)> {
     let nf = fields.len();
     match encoding.as_str() {
         "ascii" => {
-            if n > body.len() / 2 + 1 {
+            // Every value takes at least two bytes ("0 ").
+            let want: usize = fields.iter().map(|f| f.count).sum();
+            if n.saturating_mul(want) > body.len() / 2 + 1 {
                 return Err(parse_error(
                     "header",
                     format!("POINTS says {n}, more than the file can hold"),
@@ -507,7 +515,7 @@ pub(crate) fn read_pcd(data: &[u8]) -> Result<(super::PointCloud, CloudInfo)> {
                     ));
                 }
                 let mut k = 0;
-                for f in &fields {
+                for (fi, f) in fields.iter().enumerate() {
                     let tok = toks[k];
                     let v = parse_f64(tok).ok_or_else(|| {
                         parse_error(
@@ -515,12 +523,16 @@ pub(crate) fn read_pcd(data: &[u8]) -> Result<(super::PointCloud, CloudInfo)> {
                             format!("expected a number for '{}', found '{}'", f.name, show(tok)),
                         )
                     })?;
-                    if f.name == "rgb" || f.name == "rgba" {
-                        // Packed colour: written as the float whose bits hold 0x00RRGGBB, or as an integer.
-                        colours.push(if f.kind == b'F' {
-                            (v as f32).to_bits()
-                        } else {
-                            v as u32
+                    if Some(fi) == colour_ix {
+                        // Packed colour. PCL writes it as the integer 0x00RRGGBB whatever the
+                        // TYPE; other writers print the float whose bits hold it.
+                        let as_int = std::str::from_utf8(tok)
+                            .ok()
+                            .and_then(|t| t.parse::<u32>().ok());
+                        colours.push(match as_int {
+                            Some(w) => w,
+                            None if f.kind == b'F' => (v as f32).to_bits(),
+                            None => v as u32,
                         });
                     }
                     values.push(v);
@@ -549,9 +561,9 @@ pub(crate) fn read_pcd(data: &[u8]) -> Result<(super::PointCloud, CloudInfo)> {
             values.reserve(n * nf);
             for i in 0..n {
                 let rec = &body[i * stride..(i + 1) * stride];
-                for (f, &o) in fields.iter().zip(&offsets) {
+                for (fi, (f, &o)) in fields.iter().zip(&offsets).enumerate() {
                     let b = &rec[o..o + f.size];
-                    if f.name == "rgb" || f.name == "rgba" {
+                    if Some(fi) == colour_ix {
                         colours.push(u32::from_le_bytes([
                             b[0],
                             b.get(1).copied().unwrap_or(0),
@@ -576,7 +588,7 @@ pub(crate) fn read_pcd(data: &[u8]) -> Result<(super::PointCloud, CloudInfo)> {
             let usize_ = u32::from_le_bytes(body[4..8].try_into().expect("4 bytes")) as usize;
             if body.len() < 8 + csize
                 || usize_ != n.saturating_mul(stride)
-                || usize_ > 64 * body.len().max(1024)
+                || usize_ > 16 * body.len().max(1024)
             {
                 return Err(parse_error(
                     "data",
@@ -588,10 +600,10 @@ pub(crate) fn read_pcd(data: &[u8]) -> Result<(super::PointCloud, CloudInfo)> {
             values.reserve(n * nf);
             let field_start: Vec<usize> = offsets.iter().map(|&o| o * n).collect();
             for i in 0..n {
-                for (f, &s) in fields.iter().zip(&field_start) {
+                for (fi, (f, &s)) in fields.iter().zip(&field_start).enumerate() {
                     let at = s + i * f.bytes();
                     let b = &raw[at..at + f.size];
-                    if f.name == "rgb" || f.name == "rgba" {
+                    if Some(fi) == colour_ix {
                         colours.push(u32::from_le_bytes([
                             b[0],
                             b.get(1).copied().unwrap_or(0),
@@ -769,6 +781,48 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("short.pcd") && e.contains("need"), "{e}");
+    }
+
+    #[test]
+    fn hostile_pcd_headers_are_refused_not_panics() {
+        let d = tempfile::tempdir().unwrap();
+        let cases: [(&str, &[u8], &str); 4] = [
+            (
+                "count.pcd",
+                b"FIELDS a x y z\nCOUNT 9223372036854775808 9223372036854775808 1 1\nPOINTS 1\nDATA ascii\n1 2 3 4\n",
+                "COUNT",
+            ),
+            (
+                "many.pcd",
+                b"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 100000000\nDATA ascii\n\n\n\n",
+                "more than the file can hold",
+            ),
+            (
+                "lzf.pcd",
+                b"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA binary_compressed\n\x04\x00\x00\x00\x0c\x00\x00\x00\xe0\xff\x01\x02",
+                "damaged",
+            ),
+            (
+                "width.pcd",
+                b"FIELDS x y z\nWIDTH 18446744073709551615\nHEIGHT 3\nDATA binary\n",
+                "how many points",
+            ),
+        ];
+        for (name, bytes, want) in cases {
+            let e = read_scan(&write(d.path(), name, bytes))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(name) && e.contains(want), "{name}: {e}");
+        }
+    }
+
+    #[test]
+    fn pcl_ascii_colours_are_integers_even_when_typed_float() {
+        let d = tempfile::tempdir().unwrap();
+        let text = b"FIELDS x y z rgb rgba\nSIZE 4 4 4 4 4\nTYPE F F F F U\nPOINTS 1\nDATA ascii\n1 2 3 4294934529 255\n";
+        let (c, _) = cloud(&write(d.path(), "pcl.pcd", text));
+        // 0xFFFF8001: r = 0xFF, g = 0x80, b = 0x01, from the `rgb` field only.
+        assert_eq!(c.colors.unwrap(), vec![[0xff, 0x80, 0x01]]);
     }
 
     #[test]
