@@ -160,6 +160,23 @@ impl Scan {
             .collect()
     }
 
+    /// For a point cloud, per-point `labels` (what `segment` writes for a cloud) carried to the
+    /// vertices of [`Scan::mesh`] (each vertex takes its nearest input point's label); `None`
+    /// for a mesh, or when the count is not the cloud's.
+    pub fn labels_on_surface(&self, labels: &[i32]) -> Option<Vec<i32>> {
+        let c = self.cloud.as_ref()?;
+        if labels.len() != c.points.positions.len() {
+            return None;
+        }
+        Some(
+            self.mesh
+                .positions
+                .iter()
+                .map(|&p| labels[c.nearest_point(p).0])
+                .collect(),
+        )
+    }
+
     /// The cloud's summary as recorded in outputs (`null` for a mesh).
     pub fn summary(&self, moved: Option<(f64, f64)>) -> serde_json::Value {
         let Some(c) = &self.cloud else {

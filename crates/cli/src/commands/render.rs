@@ -358,14 +358,15 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         );
     }
 
-    let mesh = bodymark_api::scan::read(&args.mesh)?.mesh;
+    let scan = bodymark_api::scan::read(&args.mesh)?;
+    let mesh = &scan.mesh;
 
     let mut markers = Vec::new();
     let mut sets = Vec::new();
     if let Some(p) = &args.landmarks {
         let f = LandmarkFile::read(p)?;
         let m = markers_from_landmarks_styled(&f, MarkerStyle::Dot);
-        check_landmarks_near(&mesh, &m, p);
+        check_landmarks_near(mesh, &m, p);
         sets.push((
             MarkerStyle::Dot,
             if args.truth.is_some() {
@@ -380,7 +381,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     if let Some(p) = &args.truth {
         let f = LandmarkFile::read(p)?;
         let m = markers_from_landmarks_styled(&f, MarkerStyle::Diamond);
-        check_landmarks_near(&mesh, &m, p);
+        check_landmarks_near(mesh, &m, p);
         sets.push((MarkerStyle::Diamond, "ground truth".to_string()));
         markers.extend(m);
     }
@@ -399,18 +400,22 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
     }
 
     let coloring = if let Some(p) = &args.parts {
-        let f = PartsFile::read(p)?;
+        let mut f = PartsFile::read(p)?;
+        // A point cloud's parts (one label per input point) are carried to its surface.
+        if let Some(l) = scan.labels_on_surface(&f.labels) {
+            f.labels = l;
+        }
         f.check(p, Some(mesh.vertex_count()))?;
         Coloring::from_parts(&f)
     } else if let Some(p) = &args.scalar {
-        let (label, values) = read_scalar(p, args.column.as_deref(), &mesh)?;
+        let (label, values) = read_scalar(p, args.column.as_deref(), mesh)?;
         Coloring::Scalar {
             values,
             range: args.range,
             label,
         }
     } else {
-        Coloring::from_mesh(&mesh)
+        Coloring::from_mesh(mesh)
     };
 
     let title = args.title.clone().unwrap_or_else(|| {
@@ -440,7 +445,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         ..Default::default()
     };
     let started = std::time::Instant::now();
-    let renderer = Renderer::new(&mesh, &coloring, &opts)
+    let renderer = Renderer::new(mesh, &coloring, &opts)
         .with_context(|| format!("cannot draw {}", args.mesh.display()))?;
     let frame = renderer.frame();
     log::info!(
