@@ -71,6 +71,23 @@ impl Scan {
         })
     }
 
+    /// [`Scan::from_cloud`] with the default reconstruction, named by the file it came from.
+    ///
+    /// # Errors
+    /// As [`Scan::from_cloud`].
+    pub fn from_cloud_file(
+        points: PointCloud,
+        info: CloudInfo,
+        path: &Path,
+    ) -> anyhow::Result<Self> {
+        Self::from_cloud(
+            points,
+            info,
+            &ReconstructOptions::default(),
+            &path.display().to_string(),
+        )
+    }
+
     /// Whether the scan was a point cloud.
     pub fn is_cloud(&self) -> bool {
         self.cloud.is_some()

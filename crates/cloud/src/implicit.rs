@@ -284,15 +284,7 @@ mod tests {
     fn a_sphere_of_points_contours_to_a_closed_sphere() {
         // Fibonacci points on the unit sphere with radial normals.
         let n = 4000;
-        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-        let pts: Vec<DVec3> = (0..n)
-            .map(|i| {
-                let y = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
-                let r = (1.0 - y * y).sqrt();
-                let t = golden * i as f64;
-                DVec3::new(r * t.cos(), y, r * t.sin())
-            })
-            .collect();
+        let pts = crate::testing::fibonacci_sphere(n);
         let index = PointIndex::new(&pts).unwrap();
         let spacing = (4.0 * std::f64::consts::PI / n as f64).sqrt();
         let s = ImplicitSettings {

@@ -16,6 +16,9 @@ pub mod normals;
 pub mod reconstruct;
 pub mod thin;
 
+#[cfg(test)]
+mod testing;
+
 pub use error::{Error, Result};
 pub use knn::PointIndex;
 pub use reconstruct::{reconstruct, CloudReport, ReconstructOptions, Reconstruction};

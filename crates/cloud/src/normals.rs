@@ -134,16 +134,7 @@ mod tests {
 
     /// Points on a sphere with their exact outward normals.
     fn sphere(n: usize) -> (Vec<DVec3>, Vec<DVec3>) {
-        // Fibonacci lattice.
-        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-        let pts: Vec<DVec3> = (0..n)
-            .map(|i| {
-                let y = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
-                let r = (1.0 - y * y).sqrt();
-                let t = golden * i as f64;
-                DVec3::new(r * t.cos(), y, r * t.sin())
-            })
-            .collect();
+        let pts = crate::testing::fibonacci_sphere(n);
         (pts.clone(), pts)
     }
 

@@ -392,6 +392,23 @@ mod tests {
         (q * q + p.z * p.z).sqrt() - a
     }
 
+    /// Every vertex of `m` within `tolerance` of the torus, and its enclosed volume within the
+    /// share `volume_share` of the torus's 2π²Ra².
+    fn assert_on_torus(m: &Mesh, r: f64, a: f64, tolerance: f64, volume_share: f64) {
+        let worst = m
+            .positions
+            .iter()
+            .map(|&p| torus_distance(p, r, a).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < tolerance, "worst {worst} vs {tolerance}");
+        let exact = 2.0 * std::f64::consts::PI.powi(2) * r * a * a;
+        let v = m.signed_volume();
+        assert!(
+            (v - exact).abs() / exact < volume_share,
+            "volume {v} vs {exact}"
+        );
+    }
+
     #[test]
     fn a_noisy_torus_cloud_becomes_a_closed_torus() {
         let (r, a) = (1.0, 0.3);
@@ -412,19 +429,7 @@ mod tests {
             let chi = m.vertex_count() as i64 - edges as i64 + m.face_count() as i64;
             assert_eq!(chi, 0, "Euler characteristic");
             // On the torus, outward, with its volume.
-            let worst = m
-                .positions
-                .iter()
-                .map(|&p| torus_distance(p, r, a).abs())
-                .fold(0.0, f64::max);
-            assert!(
-                worst < 0.3 * r0.report.cell,
-                "worst {worst} vs cell {}",
-                r0.report.cell
-            );
-            let exact = 2.0 * std::f64::consts::PI.powi(2) * r * a * a;
-            let v = m.signed_volume();
-            assert!((v - exact).abs() / exact < 0.02, "volume {v} vs {exact}");
+            assert_on_torus(m, r, a, 0.3 * r0.report.cell, 0.02);
             assert_eq!(r0.report.normals == NormalSource::Given, normals.is_some());
         }
     }
@@ -455,19 +460,7 @@ mod tests {
             "{} outliers removed",
             rec.report.outliers
         );
-        let m = &rec.mesh;
-        let worst = m
-            .positions
-            .iter()
-            .map(|&p| torus_distance(p, r, a).abs())
-            .fold(0.0, f64::max);
-        assert!(
-            worst < 0.5 * rec.report.cell,
-            "worst {worst} vs cell {}",
-            rec.report.cell
-        );
-        let exact = 2.0 * std::f64::consts::PI.powi(2) * r * a * a;
-        assert!((m.signed_volume() - exact).abs() / exact < 0.03);
+        assert_on_torus(&rec.mesh, r, a, 0.5 * rec.report.cell, 0.03);
     }
 
     #[test]

@@ -18,6 +18,17 @@ pub struct SurfaceSample {
 /// `n` points drawn uniformly by area over `mesh` (Turk 1990, "Generating random points in
 /// triangles"), deterministic for `seed`. Empty when the mesh has no area or `n` is 0.
 pub fn sample_surface(mesh: &Mesh, n: usize, seed: u64) -> Vec<SurfaceSample> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    sample_surface_with(mesh, n, || rng.random::<f64>())
+}
+
+/// [`sample_surface`] drawing its uniform numbers in `[0, 1)` from `uniform` (three per
+/// point: the face, then the two barycentric draws), for callers with their own generator.
+pub fn sample_surface_with(
+    mesh: &Mesh,
+    n: usize,
+    mut uniform: impl FnMut() -> f64,
+) -> Vec<SurfaceSample> {
     let mut cum = Vec::with_capacity(mesh.face_count());
     let mut total = 0.0;
     for f in 0..mesh.face_count() {
@@ -28,12 +39,11 @@ pub fn sample_surface(mesh: &Mesh, n: usize, seed: u64) -> Vec<SurfaceSample> {
     if total <= 0.0 || n == 0 {
         return Vec::new();
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     (0..n)
         .map(|_| {
-            let u = rng.random::<f64>() * total;
+            let u = uniform() * total;
             let f = cum.partition_point(|&c| c <= u).min(cum.len() - 1);
-            let (r1, r2) = (rng.random::<f64>().sqrt(), rng.random::<f64>());
+            let (r1, r2) = (uniform().sqrt(), uniform());
             let [a, b, c] = mesh.triangle(f);
             SurfaceSample {
                 position: a * (1.0 - r1) + b * (r1 * (1.0 - r2)) + c * (r1 * r2),

@@ -163,13 +163,8 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         }
         // A point cloud becomes the surface every command works on.
         io::Scan::Cloud(points, info) => {
-            let label = args.input.display().to_string();
-            let scan = bodymark_api::scan::Scan::from_cloud(
-                points,
-                info,
-                &bodymark_cloud::ReconstructOptions::default(),
-                &label,
-            )?;
+            let scan = bodymark_api::scan::Scan::from_cloud_file(points, info, &args.input)?;
+            let label = args.input.display();
             if !g.quiet {
                 eprintln!(
                     "{label}: a point cloud of {} points; writing the surface made from it ({} vertices)",

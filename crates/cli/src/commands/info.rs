@@ -592,13 +592,7 @@ pub fn run(args: Args, _g: &Global) -> anyhow::Result<()> {
             args.front,
         ),
         io::Scan::Cloud(points, info) => {
-            let label = args.mesh.display().to_string();
-            let scan = bodymark_api::scan::Scan::from_cloud(
-                points,
-                info,
-                &bodymark_cloud::ReconstructOptions::default(),
-                &label,
-            )?;
+            let scan = bodymark_api::scan::Scan::from_cloud_file(points, info, &args.mesh)?;
             let mut r = report(
                 args.mesh.clone(),
                 bytes,

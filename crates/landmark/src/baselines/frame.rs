@@ -47,27 +47,14 @@ pub(crate) fn fingerprint(mesh: &Mesh) -> u64 {
     h
 }
 
-/// `n` points spread over the surface with density proportional to area (seeded).
-/// Empty when the mesh has no area.
+/// `n` points spread over the surface with density proportional to area (seeded; the
+/// workspace's sampler, `bodymark_mesh::sample`, on this module's generator). Empty when the
+/// mesh has no area.
 pub(crate) fn sample_surface(mesh: &Mesh, n: usize, seed: u64) -> Vec<DVec3> {
-    let mut cum = Vec::with_capacity(mesh.face_count());
-    let mut total = 0.0;
-    for f in 0..mesh.face_count() {
-        total += mesh.face_area(f);
-        cum.push(total);
-    }
-    if total.is_nan() || total <= 0.0 || n == 0 {
-        return Vec::new();
-    }
     let mut rng = SplitMix::new(seed);
-    (0..n)
-        .map(|_| {
-            let u = rng.next_f64() * total;
-            let f = cum.partition_point(|&c| c <= u).min(cum.len() - 1);
-            let (r1, r2) = (rng.next_f64().sqrt(), rng.next_f64());
-            let [a, b, c] = mesh.triangle(f);
-            a * (1.0 - r1) + b * (r1 * (1.0 - r2)) + c * (r1 * r2)
-        })
+    bodymark_mesh::sample::sample_surface_with(mesh, n, || rng.next_f64())
+        .into_iter()
+        .map(|s| s.position)
         .collect()
 }
 

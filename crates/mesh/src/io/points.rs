@@ -295,6 +295,13 @@ impl PcdField {
     }
 }
 
+/// A packed PCD colour word (`0x00RRGGBB`, little endian) from a field's bytes (fewer than
+/// four are padded with zeros).
+fn packed_colour(b: &[u8]) -> u32 {
+    let at = |i: usize| b.get(i).copied().unwrap_or(0);
+    u32::from_le_bytes([at(0), at(1), at(2), at(3)])
+}
+
 /// LZF decompression (Lehmann's liblzf format, which PCD's `binary_compressed` uses).
 fn lzf_decompress(input: &[u8], out_len: usize) -> Option<Vec<u8>> {
     let mut out = Vec::with_capacity(out_len);
@@ -564,12 +571,7 @@ pub(crate) fn read_pcd(data: &[u8]) -> Result<(super::PointCloud, CloudInfo)> {
                 for (fi, (f, &o)) in fields.iter().zip(&offsets).enumerate() {
                     let b = &rec[o..o + f.size];
                     if Some(fi) == colour_ix {
-                        colours.push(u32::from_le_bytes([
-                            b[0],
-                            b.get(1).copied().unwrap_or(0),
-                            b.get(2).copied().unwrap_or(0),
-                            b.get(3).copied().unwrap_or(0),
-                        ]));
+                        colours.push(packed_colour(b));
                     }
                     values.push(f.value(b));
                 }
@@ -604,12 +606,7 @@ pub(crate) fn read_pcd(data: &[u8]) -> Result<(super::PointCloud, CloudInfo)> {
                     let at = s + i * f.bytes();
                     let b = &raw[at..at + f.size];
                     if Some(fi) == colour_ix {
-                        colours.push(u32::from_le_bytes([
-                            b[0],
-                            b.get(1).copied().unwrap_or(0),
-                            b.get(2).copied().unwrap_or(0),
-                            b.get(3).copied().unwrap_or(0),
-                        ]));
+                        colours.push(packed_colour(b));
                     }
                     values.push(f.value(b));
                 }
