@@ -419,6 +419,31 @@ fn detect_one_mesh_writes_beside_it_and_never_overwrites() {
     let pp = std::fs::read_to_string(tmp.path().join("scan.pp")).unwrap();
     assert!(pp.starts_with("<!DOCTYPE PickedPoints>") && pp.contains("name=\"head_top\""));
     assert_eq!(pp.matches("<point ").count(), 44);
+    // CloudCompare's point list: `label,x,y,z`, no header, the same points as the CSV.
+    ok(&bodymark(
+        &[
+            "detect",
+            "scan.ply",
+            "-o",
+            "scan.txt",
+            "--landmarks",
+            "seed8",
+            "-q",
+            "--units",
+            "m",
+            "--method",
+            "random-vertex",
+        ],
+        tmp.path(),
+    ));
+    let cc = std::fs::read_to_string(tmp.path().join("scan.txt")).unwrap();
+    assert_eq!(cc.lines().count(), 8);
+    for (a, b) in cc.lines().zip(csv.lines().skip(1)) {
+        let fa: Vec<&str> = a.split(',').collect();
+        let fb: Vec<&str> = b.split(',').collect();
+        assert_eq!(fa.len(), 4, "{a}");
+        assert_eq!(fa[..], fb[..4], "{a} vs {b}");
+    }
     // The input is never the output.
     let e = err(&bodymark(
         &[

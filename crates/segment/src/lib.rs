@@ -44,6 +44,7 @@ pub mod eval;
 pub mod extremities;
 pub mod features;
 pub mod frame;
+pub mod garments;
 pub mod gbdt;
 pub mod graph;
 pub use bodymark_mesh::holes;

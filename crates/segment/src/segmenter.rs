@@ -500,6 +500,20 @@ impl Segmenter {
             seg_conf *= 0.85;
             frame_conf *= 0.7;
         }
+        // A skirt or a dress: the legs join far below the crotch.
+        if not_body.is_empty() && ext.fields.len() == 5 {
+            let (fa, fb) = (&ext.fields[3], &ext.fields[4]);
+            let head = ext.head.map(|h| h as usize);
+            if let Some(h) = head {
+                let join = crate::garments::legs_join(&graph, fa, fb, fa[h], fb[h]);
+                log::debug!("legs join at {join:?} of the feet-to-head distance");
+                if let Some(split) = join.filter(|&j| j < crate::garments::JOINED_LEGS_BELOW) {
+                    warnings.push(Warning::JoinedLegs { split });
+                    seg_conf *= 0.85;
+                    frame_conf *= 0.8;
+                }
+            }
+        }
         warnings.extend(structural);
         warnings.extend(al.warnings.iter().cloned());
         // Back to the input.

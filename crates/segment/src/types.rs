@@ -203,6 +203,12 @@ pub enum Warning {
         #[serde(default)]
         max_offset: f64,
     },
+    /// The legs join far below the crotch ([`crate::garments::legs_join`]): a skirt, a dress
+    /// or a long coat joins them, or they are pressed together.
+    JoinedLegs {
+        /// Where they join, as a share of the geodesic distance from the feet to the head.
+        split: f64,
+    },
 }
 
 impl fmt::Display for Warning {
@@ -283,6 +289,11 @@ impl fmt::Display for Warning {
             Warning::Spikes { count, max_offset } => write!(
                 f,
                 "{count} spike vertex(es) (up to {max_offset:.4} off the surface) were moved back to their neighbours before segmenting"
+            ),
+            Warning::JoinedLegs { split } => write!(
+                f,
+                "the legs join only {:.0}% of the way from the feet to the head (a bare body's crotch is at about 50%): a skirt, a dress or a long coat joins them, or they are pressed together; the crotch, the hips and the inner legs are the garment's, not the body's",
+                split * 100.0
             ),
         }
     }

@@ -133,6 +133,15 @@ fn sample_meta(s: &SynthSample) -> SampleMeta {
         "joints",
         serde_json::to_value(joints_map(s)).unwrap_or_default(),
     );
+    if let Some(c) = &s.meta.clothes {
+        put("clothes", c.clone().into());
+    }
+    if !s.meta.garment_depth_mm.is_empty() {
+        put(
+            "garment_depth_mm",
+            serde_json::to_value(&s.meta.garment_depth_mm).unwrap_or_default(),
+        );
+    }
     if !s.meta.hidden_landmarks.is_empty() {
         put(
             "hidden_landmarks",

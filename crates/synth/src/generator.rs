@@ -1,6 +1,7 @@
 //! Making samples: shape, pose, ground truth and augmentation, deterministic in
 //! `(seed, index)`.
 
+use crate::clothes::{self, BodyLevels, Outfit, RANDOM_OUTFITS};
 use crate::landmark_rules::closest_point_triangle;
 use crate::landmarks::{frozen_table, resolve, SkinLandmark};
 use crate::model::BodyModel;
@@ -38,6 +39,10 @@ pub struct Augment {
     /// `back`), the rest removed (its landmarks listed as hidden).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub view: Option<String>,
+    /// Clothing ([`crate::clothes`]): an outfit (`tshirt+trousers`, `dress`, …) or `random`
+    /// (one of [`crate::clothes::RANDOM_OUTFITS`] per sample).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clothes: Option<String>,
 }
 
 impl Default for Augment {
@@ -50,6 +55,7 @@ impl Default for Augment {
             units: false,
             debris: false,
             view: None,
+            clothes: None,
         }
     }
 }
@@ -108,10 +114,20 @@ impl Augment {
                         ))
                     }
                 },
+                "clothes" => match val {
+                    Some("random") => a.clothes = Some("random".into()),
+                    Some(v) => a.clothes = Some(Outfit::parse(v)?.name()),
+                    None => {
+                        return Err(Error::option(
+                            "--augment",
+                            "clothes needs an outfit: clothes=random, clothes=dress, clothes=tshirt+trousers, …",
+                        ))
+                    }
+                },
                 other => {
                     return Err(Error::option(
                         "--augment",
-                        format!("unknown augmentation '{other}'; use noise[=SIGMA_MM], holes[=CAMERAS], view=front|back, rotate, units, debris, all or none"),
+                        format!("unknown augmentation '{other}'; use noise[=SIGMA_MM], holes[=CAMERAS], view=front|back, clothes=OUTFIT|random, rotate, units, debris, all or none"),
                     ))
                 }
             }
@@ -130,6 +146,9 @@ impl Augment {
         }
         if let Some(view) = &self.view {
             v.push(format!("view={view}"));
+        }
+        if let Some(c) = &self.clothes {
+            v.push(format!("clothes={c}"));
         }
         if self.rotate {
             v.push("rotate".into());
@@ -207,6 +226,13 @@ pub struct SampleInfo {
     /// Landmarks dropped because a scanner hole removed the surface under them.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub hidden_landmarks: Vec<String>,
+    /// The outfit worn ([`Augment::clothes`]; `none` for a body `clothes=random` left bare).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clothes: Option<String>,
+    /// With clothes: how far each landmark's point on the garment's surface lies from the
+    /// body's own point, mm.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub garment_depth_mm: BTreeMap<String, f64>,
 }
 
 /// One synthetic sample.
@@ -351,6 +377,18 @@ impl<'m> Generator<'m> {
         if self.opts.poses.is_empty() {
             return Err(Error::option("--poses", "no pose family given"));
         }
+        if let Some(c) = &self.opts.augment.clothes {
+            let loose = c == "random" || Outfit::parse(c)?.needs_standing();
+            if let Some(f) = self.opts.poses.iter().find(|f| loose && !f.is_standing()) {
+                return Err(Error::option(
+                    "--augment",
+                    format!(
+                        "clothes={c}: loose garments hang along a standing body's vertical; pose family '{}' is not standing (use a_pose, t_pose, relaxed, walk, arms_raised, arms_crossed, hands_on_hips or twisting, or clothes=tight)",
+                        f.name()
+                    ),
+                ));
+            }
+        }
         if let Some(k) = self.opts.vertices {
             if !(100..=200_000).contains(&k) {
                 return Err(Error::option(
@@ -426,7 +464,37 @@ impl<'m> Generator<'m> {
         let mut mesh = body.clone();
         let mut p17 = self.parts17.clone();
 
-        if let Some(k) = self.opts.vertices {
+        let outfit = self.outfit(seed, index)?;
+        // `random` may leave a body bare: it is then not reconstructed (`bare` asks for that)
+        let rebuild = outfit
+            .as_ref()
+            .filter(|o| !o.0.is_empty() || self.opts.augment.clothes.as_deref() == Some("bare"));
+        let mut garment_depth_mm = BTreeMap::new();
+        if let Some(outfit) = rebuild {
+            let mut rng_cloth = ChaCha8Rng::seed_from_u64(stream_seed(seed, index, 4));
+            let levels = self.levels(&body, &heads, stature)?;
+            let xs: Vec<DVec3> = lms.iter().map(|l| l.2).collect();
+            let k = self.opts.vertices.unwrap_or(m.skin.vertex_count());
+            let c = clothes::dress(
+                &body,
+                &self.parts17,
+                &levels,
+                outfit,
+                &xs,
+                k,
+                &mut rng_cloth,
+            )?;
+            lms = lms
+                .into_iter()
+                .zip(&c.landmarks)
+                .map(|((name, _, _), (sp, d))| {
+                    garment_depth_mm.insert(name.to_string(), (d * 1e4).round() / 10.0);
+                    (name, *sp, c.mesh.point_at(sp))
+                })
+                .collect();
+            mesh = c.mesh;
+            p17 = c.parts17;
+        } else if let Some(k) = self.opts.vertices {
             let fine = self.fine(k);
             let r = resample(fine, &body.positions, k, &mut rng_aug);
             let new_mesh = Mesh::new(r.positions, r.faces)?;
@@ -524,6 +592,13 @@ impl<'m> Generator<'m> {
                 *x *= s;
             }
         }
+        let clothes = outfit.as_ref().map(|o| {
+            if o.0.is_empty() && rebuild.is_none() {
+                "none".to_string()
+            } else {
+                o.name()
+            }
+        });
         // landmark positions follow the final mesh exactly
         let landmarks = lms
             .into_iter()
@@ -553,12 +628,68 @@ impl<'m> Generator<'m> {
                 mass_kg: mass,
                 augment: self.opts.augment.names(),
                 hidden_landmarks: hidden,
+                clothes,
+                garment_depth_mm,
             },
         })
     }
 }
 
 impl Generator<'_> {
+    /// The outfit of sample `index` (`None` without `clothes`).
+    fn outfit(&self, seed: u64, index: u64) -> Result<Option<Outfit>> {
+        match self.opts.augment.clothes.as_deref() {
+            None => Ok(None),
+            Some("random") => {
+                let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, index, 5));
+                let k = rng.random_range(0..RANDOM_OUTFITS.len());
+                Ok(Some(Outfit(RANDOM_OUTFITS[k].to_vec())))
+            }
+            Some(spec) => Outfit::parse(spec).map(Some),
+        }
+    }
+
+    /// The levels garments are cut to, from the skeleton and the parts of a standing body.
+    fn levels(&self, body: &Mesh, heads: &[DVec3], stature: f64) -> Result<BodyLevels> {
+        let m = self.model;
+        let joint = |b: &str| {
+            m.rig
+                .index(b)
+                .map(|j| heads[j])
+                .ok_or_else(|| Error::option("--augment", format!("clothes: the rig has no {b}")))
+        };
+        let both = |b: &str| -> Result<[DVec3; 2]> {
+            Ok([joint(&format!("{b}.L"))?, joint(&format!("{b}.R"))?])
+        };
+        let mean_z = |v: [DVec3; 2]| (v[0].z + v[1].z) / 2.0;
+        let crotch = body
+            .positions
+            .iter()
+            .zip(&self.parts17)
+            .filter(|(_, &l)| l == 4)
+            .map(|(p, _)| p.z)
+            .fold(f64::INFINITY, f64::min);
+        let (mut c, mut n) = (DVec3::ZERO, 0.0f64);
+        for (p, &l) in body.positions.iter().zip(&self.parts17) {
+            if l == 0 {
+                c += *p;
+                n += 1.0;
+            }
+        }
+        let shoulder = both("upperarm01")?;
+        Ok(BodyLevels {
+            crotch,
+            waist: joint("spine03")?.z,
+            armpit: mean_z(shoulder) - 0.04 * stature,
+            knee: mean_z(both("lowerleg01")?),
+            ankle: mean_z(both("foot")?),
+            stature,
+            shoulder,
+            elbow: both("lowerarm01")?,
+            head_centre: c / n.max(1.0),
+        })
+    }
+
     /// The true measurements of a posed body on the template topology (metres, z up): its
     /// landmarks, its template parts and the skeleton's torso frame.
     fn true_measurements(

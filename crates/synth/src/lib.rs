@@ -28,6 +28,7 @@ pub mod pose;
 pub mod shape_sampler;
 pub use pose::{sample_pose, Pose, PoseFamily};
 pub use shape_sampler::{sample_phenotype, ShapeOptions};
+pub mod clothes;
 pub mod collision;
 pub mod fill;
 pub mod generator;

@@ -66,6 +66,18 @@ impl PoseFamily {
         PoseFamily::Asymmetric,
     ];
 
+    /// Whether the body stands upright on both legs (the `standing` list; the rest pose too).
+    pub fn is_standing(self) -> bool {
+        !matches!(
+            self,
+            PoseFamily::Sitting
+                | PoseFamily::Squatting
+                | PoseFamily::Bending
+                | PoseFamily::Kneeling
+                | PoseFamily::Asymmetric
+        )
+    }
+
     /// The families drawn by default (all but the exact rest pose).
     pub fn default_set() -> Vec<PoseFamily> {
         Self::ALL[1..].to_vec()
@@ -101,16 +113,7 @@ impl PoseFamily {
         for name in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             match name {
                 "all" => out.extend(Self::default_set()),
-                "standing" => out.extend([
-                    PoseFamily::APose,
-                    PoseFamily::TPose,
-                    PoseFamily::Relaxed,
-                    PoseFamily::Walk,
-                    PoseFamily::ArmsRaised,
-                    PoseFamily::ArmsCrossed,
-                    PoseFamily::HandsOnHips,
-                    PoseFamily::Twisting,
-                ]),
+                "standing" => out.extend(Self::ALL[1..].iter().filter(|f| f.is_standing())),
                 n => {
                     let f = Self::ALL
                         .iter()

@@ -239,3 +239,109 @@ fn poses_per_subject_keeps_one_body_in_several_poses() {
     assert_eq!(d.meta.subject, "s5-000001");
     assert_eq!(d.meta.phenotype, a.meta.phenotype);
 }
+
+/// Whether `x` is inside the closed `mesh`: the parity of a ray's crossings (checked along
+/// three directions, majority).
+fn inside(mesh: &Mesh, x: DVec3) -> bool {
+    let bvh = bodymark_mesh::bvh::Bvh::new(mesh);
+    let dirs = [
+        DVec3::new(1.0, 0.013, 0.007),
+        DVec3::new(-0.011, 1.0, 0.017),
+        DVec3::new(0.019, -0.009, 1.0),
+    ];
+    let odd = dirs
+        .iter()
+        .filter(|d| bvh.ray_cast_all(x, d.normalize(), 100.0).len() % 2 == 1)
+        .count();
+    odd >= 2
+}
+
+#[test]
+fn clothes_cover_the_body_and_a_dress_joins_the_legs() {
+    let Some(m) = common::model() else { return };
+    let opts = |aug: &str| SynthOptions {
+        vertices: Some(8000),
+        poses: vec![PoseFamily::APose],
+        augment: Augment::parse(aug).unwrap(),
+        ..Default::default()
+    };
+    let bare = Generator::new(m, opts("none")).sample(3, 0).unwrap();
+    let dressed = Generator::new(m, opts("clothes=dress"))
+        .sample(3, 0)
+        .unwrap();
+    let s = &dressed;
+    assert_eq!(s.meta.clothes.as_deref(), Some("dress"));
+    assert_eq!(s.meta.augment, vec!["clothes=dress".to_string()]);
+    // one closed surface of about the size asked for, parts on every vertex
+    assert_eq!(boundary_edges(&s.mesh), 0);
+    assert_eq!(components(&s.mesh), 1);
+    let n = s.mesh.vertex_count();
+    assert!((7000..=9000).contains(&n), "{n} vertices");
+    assert_eq!(s.parts17.len(), n);
+    // manifold, without duplicate or degenerate faces (a pinch the simplifier made and the
+    // repair split may leave coincident vertices, as scans have)
+    let t = Topology::new(&s.mesh);
+    let d = find_defects(&s.mesh, &t);
+    assert_eq!(
+        d.non_manifold_edges + d.non_manifold_vertices + d.duplicate_faces + d.degenerate_faces,
+        0,
+        "{d:?}"
+    );
+    assert!(t.is_consistently_oriented());
+    assert!(s.mesh.signed_volume() > 0.0, "outward");
+    // every landmark on the new surface; the face's bare, the legs' inner side covered
+    assert_eq!(s.landmarks.len(), 44);
+    assert_eq!(s.meta.garment_depth_mm.len(), 44);
+    for (name, sp, x) in &s.landmarks {
+        assert!((s.mesh.point_at(sp) - *x).length() < 1e-9, "{name}");
+        assert!(
+            surface_distance(&s.mesh, *x) < 1e-6,
+            "{name} is off the surface"
+        );
+    }
+    let depth = |k: &str| s.meta.garment_depth_mm[k];
+    assert!(depth("nose_tip") < 3.0 && depth("head_top") < 3.0);
+    assert!(depth("crotch") > 20.0, "crotch {} mm", depth("crotch"));
+    assert!(depth("knee_inner_l") > 5.0, "{}", depth("knee_inner_l"));
+    // between the thighs: outside the bare body, inside the dress
+    let crotch = bare.landmarks.iter().find(|l| l.0 == "crotch").unwrap().2;
+    let between = crotch - DVec3::Z * 0.12;
+    assert!(!inside(&bare.mesh, between));
+    assert!(inside(&s.mesh, between));
+    // same body and pose: the same stature within the garment's few millimetres
+    let height = |m: &Mesh| m.bounding_box().unwrap().extent().z;
+    assert!((height(&s.mesh) - height(&bare.mesh)).abs() < 0.01);
+    // deterministic
+    let again = Generator::new(m, opts("clothes=dress"))
+        .sample(3, 0)
+        .unwrap();
+    assert_eq!(again.mesh, s.mesh);
+}
+
+#[test]
+fn loose_clothes_need_a_standing_pose() {
+    let Some(m) = common::model() else { return };
+    let g = |aug: &str, poses: Vec<PoseFamily>| {
+        Generator::new(
+            m,
+            SynthOptions {
+                poses,
+                augment: Augment::parse(aug).unwrap(),
+                ..Default::default()
+            },
+        )
+        .check()
+    };
+    let e = g(
+        "clothes=skirt",
+        vec![PoseFamily::Relaxed, PoseFamily::Sitting],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("sitting") && e.contains("standing"), "{e}");
+    assert!(g("clothes=random", vec![PoseFamily::Kneeling]).is_err());
+    assert!(g("clothes=tight", vec![PoseFamily::Sitting]).is_ok());
+    assert!(g("clothes=tshirt+trousers", vec![PoseFamily::Walk]).is_ok());
+    assert!(Augment::parse("clothes").is_err());
+    assert!(Augment::parse("clothes=cape").is_err());
+}

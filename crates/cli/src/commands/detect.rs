@@ -22,6 +22,10 @@ pub enum Format {
     /// `AUX =` and `END =`, with CAESAR's names where it has the landmark
     /// (`docs/formats.md`).
     Lnd,
+    /// CloudCompare's point-list convention (Point List Picking, "label,x,y,z"): one
+    /// `name,x,y,z` line per landmark, no header (`.txt`; CloudCompare's ASCII import reads it
+    /// as a labelled cloud).
+    Cc,
 }
 
 impl Format {
@@ -31,6 +35,7 @@ impl Format {
             Format::Csv => "landmarks.csv",
             Format::Pp => "pp",
             Format::Lnd => "lnd",
+            Format::Cc => "landmarks.txt",
         }
     }
     fn from_path(p: &Path) -> Option<Format> {
@@ -43,6 +48,8 @@ impl Format {
             Some(Format::Pp)
         } else if n.ends_with(".lnd") {
             Some(Format::Lnd)
+        } else if n.ends_with(".txt") {
+            Some(Format::Cc)
         } else {
             None
         }
@@ -223,6 +230,14 @@ pub(crate) fn encode(file: &LandmarkFile, format: Format) -> anyhow::Result<Vec<
                 ));
             }
             s.push_str("END =\n");
+            s.into_bytes()
+        }
+        Format::Cc => {
+            let mut s = String::new();
+            for l in &file.landmarks {
+                let [x, y, z] = l.position;
+                s.push_str(&format!("{},{x},{y},{z}\n", l.name));
+            }
             s.into_bytes()
         }
     })
@@ -514,10 +529,17 @@ fn valid_output(path: &Path, format: Format) -> Result<(), String> {
         Format::Json => LandmarkFile::read(path)
             .map(|_| ())
             .map_err(|e| e.to_string()),
-        Format::Csv | Format::Pp | Format::Lnd => {
+        Format::Csv | Format::Pp | Format::Lnd | Format::Cc => {
             let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
             let ok = match format {
                 Format::Csv => text.starts_with("name,x,y,z,vertex,confidence\n"),
+                Format::Cc => {
+                    !text.is_empty()
+                        && text.lines().all(|l| {
+                            let f: Vec<&str> = l.split(',').collect();
+                            f.len() == 4 && f[1..].iter().all(|v| v.parse::<f64>().is_ok())
+                        })
+                }
                 Format::Lnd => text.starts_with("AUX =\n") && text.trim_end().ends_with("END ="),
                 _ => text.trim_end().ends_with("</PickedPoints>"),
             };

@@ -39,7 +39,10 @@ pub struct Args {
     pub poses: String,
     /// Scanner-like augmentation, comma-separated: noise[=SIGMA_MM] (default 1 mm),
     /// holes[=CAMERAS] (default 6), view=front|back (a single-view scan: only what one depth
-    /// camera on that side sees), rotate, units, debris; `all` or `none` (default).
+    /// camera on that side sees), clothes=OUTFIT (tight, tshirt, hoodie, trousers, skirt,
+    /// dress, joined by '+', e.g. clothes=hoodie+trousers; `random` draws an outfit per
+    /// sample, bare or clothed; `bare` reconstructs the unclothed body the same way; loose
+    /// garments need standing poses), rotate, units, debris; `all` or `none` (default).
     #[arg(long, value_name = "LIST", default_value = "none")]
     pub augment: String,
     /// Skinning: lbs (linear blend, default) or dqs (dual quaternions).
