@@ -23,7 +23,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 /// `parts17` indices (`catalog::PARTS17`).
-mod p17 {
+pub(crate) mod p17 {
     pub const HEAD: i32 = 0;
     pub const NECK: i32 = 1;
     pub const CHEST: i32 = 2;

@@ -666,12 +666,12 @@ impl Generator<'_> {
             .positions
             .iter()
             .zip(&self.parts17)
-            .filter(|(_, &l)| l == 4)
+            .filter(|(_, &l)| l == clothes::p17::PELVIS)
             .map(|(p, _)| p.z)
             .fold(f64::INFINITY, f64::min);
         let (mut c, mut n) = (DVec3::ZERO, 0.0f64);
         for (p, &l) in body.positions.iter().zip(&self.parts17) {
-            if l == 0 {
+            if l == clothes::p17::HEAD {
                 c += *p;
                 n += 1.0;
             }
