@@ -65,6 +65,26 @@ pub fn measure(
     only: Option<&[String]>,
     on: On,
 ) -> anyhow::Result<Measured> {
+    measure_with(mesh, name, label, landmarks, units, only, on, true)
+}
+
+/// [`measure`], with [`On::Combined`]'s noise filter on or off (`denoise`: the scan's
+/// vertex-to-vertex deviation from the fitted body taken off where it exceeds a clean scan's,
+/// [`bodymark_measure::denoise`]; no effect on the other modes).
+///
+/// # Errors
+/// As [`measure`].
+#[allow(clippy::too_many_arguments)]
+pub fn measure_with(
+    mesh: &Mesh,
+    name: &str,
+    label: &str,
+    landmarks: Option<(&LandmarkFile, &str)>,
+    units: Option<Units>,
+    only: Option<&[String]>,
+    on: On,
+    denoise: bool,
+) -> anyhow::Result<Measured> {
     let t0 = Instant::now();
     let (units, metres, guessed) = crate::units_for(mesh, label, units)?;
     let scale = metres * 1000.0;
@@ -77,7 +97,7 @@ pub fn measure(
             (units, guessed),
             scale,
             only,
-            on == On::Combined,
+            (on == On::Combined, denoise),
             t0,
         );
     }
@@ -175,7 +195,7 @@ fn measure_fitted(
     (units, guessed): (Units, bool),
     mm_per_unit: f64,
     only: Option<&[String]>,
-    combined: bool,
+    (combined, denoise): (bool, bool),
     t0: Instant,
 ) -> anyhow::Result<Measured> {
     let opts = bodymark_fit::FitOptions::default();
@@ -210,9 +230,18 @@ fn measure_fitted(
     };
     let t_prep = t0.elapsed().as_secs_f64();
     let (up, front) = f.frame;
+    // the scan's noise taken off against the fitted body before the tapes and the area
+    let denoised = (combined && denoise).then(|| {
+        bodymark_measure::denoise::denoise_against(
+            mesh,
+            &body,
+            mm_per_unit,
+            &bodymark_measure::denoise::DenoiseOptions::default(),
+        )
+    });
     let input = if combined {
         BodyInput {
-            mesh,
+            mesh: denoised.as_ref().map_or(mesh, |d| &d.mesh),
             mm_per_unit,
             up,
             front,
@@ -252,6 +281,21 @@ fn measure_fitted(
     extra.insert("fit_residuals".into(), serde_json::json!(r));
     if combined {
         hole_fill_extra(&sheet, &mut extra);
+    }
+    if let Some(d) = &denoised {
+        extra.insert(
+            "denoised".into(),
+            serde_json::json!({
+                "against": "the fitted body",
+                "vertices_moved": d.moved,
+                "rms_move_mm": d.rms_move_mm,
+                "rms_residual_mm_before": d.rms_residual_mm.0,
+                "rms_residual_mm_after": d.rms_residual_mm.1,
+                "detail_rms_mm": d.detail_rms_mm,
+                "noise_estimate_mm": d.noise_mm,
+                "detail_kept": d.detail_kept,
+            }),
+        );
     }
     extra.insert(
         "timings_s".into(),

@@ -153,6 +153,72 @@ fn the_example_body_is_fitted_measured_and_landmarked() {
     );
     assert!((x - y).abs() <= 0.01 * x, "hip girth: whole {x}, holed {y}");
 
+    // scanner noise: 1.5 mm (uniform, along the normals) on every vertex inflates the tapes
+    // and the area; the combined sheet takes it off against the fitted body unless told not to
+    let normals = scan.vertex_normals();
+    let mut noisy = scan.clone();
+    for (i, p) in noisy.positions.iter_mut().enumerate() {
+        let x = (i as u64 + 7).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let x = (x ^ (x >> 29)).wrapping_mul(0xBF58_476D_1CE4_E5B9) >> 11;
+        let u = x as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
+        *p += normals[i] * (0.0015 * u); // the example body is in metres
+    }
+    io::write(&d.join("noisy.ply"), &noisy).unwrap();
+    for (extra, out) in [
+        (None, "noisy.measurements.json"),
+        (Some("--keep-noise"), "raw.measurements.json"),
+    ] {
+        let mut args = vec!["measure", "noisy.ply", "--on", "combined", "-o", out, "-q"];
+        args.extend(extra);
+        let o = run(&args, d);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let dn = MeasurementFile::read(&d.join("noisy.measurements.json")).unwrap();
+    let raw = MeasurementFile::read(&d.join("raw.measurements.json")).unwrap();
+    assert!(!raw.extra.contains_key("denoised"));
+    let kept = dn.extra["denoised"]["detail_kept"].as_f64().unwrap();
+    let noise = dn.extra["denoised"]["noise_estimate_mm"].as_f64().unwrap();
+    assert!(kept < 0.5, "detail kept {kept}");
+    assert!(noise > 0.4 && noise < 1.5, "noise estimate {noise} mm");
+    // summed over the girths and the area, the filtered sheet is closer to the clean scan's
+    let girths = [
+        "neck_girth",
+        "waist_girth",
+        "hip_girth",
+        "thigh_girth_l",
+        "thigh_girth_r",
+        "calf_girth_l",
+        "calf_girth_r",
+        "knee_girth_l",
+        "knee_girth_r",
+    ];
+    let off = |m: &MeasurementFile| -> f64 {
+        girths
+            .iter()
+            .map(|n| (m.get(n).unwrap().value - c.get(n).unwrap().value).abs())
+            .sum()
+    };
+    assert!(
+        off(&dn) < 0.6 * off(&raw),
+        "girths off by {} (filtered) and {} (raw) mm",
+        off(&dn),
+        off(&raw)
+    );
+    let area = |m: &MeasurementFile| m.get("surface_area").unwrap().value;
+    let (ac, ad, ar) = (area(&c), area(&dn), area(&raw));
+    assert!(ar > ac, "noise adds area: clean {ac}, raw {ar}");
+    assert!(
+        (ad - ac).abs() < 0.5 * (ar - ac),
+        "area: clean {ac}, filtered {ad}, raw {ar}"
+    );
+    // the filter needs the fitted body
+    let o = run(
+        &["measure", "body.ply", "--keep-noise", "-o", "x.json", "-q"],
+        d,
+    );
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--on combined"), "{}", stderr(&o));
+
     // the fit landmarker
     let o = run(
         &[

@@ -27,6 +27,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod cylinders;
+pub mod denoise;
 pub mod hull;
 pub mod section;
 pub mod volume;
@@ -978,16 +979,27 @@ fn take(b: &Body, name: &str) -> Taken {
             // The plane through cervicale and jugulare can run into the shoulders (the
             // acromia are about that high); the tape sits on the neck base just above them:
             // the lowest parallel plane (2 mm steps, up to 3 cm) whose tape is neck-sized
-            // (at most 1.35 times the neck girth).
+            // (at most 1.35 times the neck girth). Landmarks placed low on the neck (a
+            // detector's or a fit's cervicale 2 cm down the back) are followed up to 6 cm,
+            // with a warning.
             let mut tapes = Vec::new();
-            for step in 0..=15 {
+            for step in 0..=30 {
                 let anchor = (f + k) / 2.0 + n * (2.0 * step as f64);
                 let Some(plane) = Plane::new(anchor, n) else {
                     continue;
                 };
                 if let Some(t) = b.tape(&plane, &[HEAD, TORSO], anchor, 0.09 * h) {
                     if t.length <= 1.35 * neck.length {
-                        return girth_result(Some(t), cf.min(ck), "neck base");
+                        let mut r = girth_result(Some(t), cf.min(ck), "neck base")?;
+                        if step > 15 {
+                            r.1 *= 0.5;
+                            r.4.push(format!(
+                                "the tape went round the neck alone only {} mm above cervicale \
+                                 and jugulare: are they placed low?",
+                                2 * step
+                            ));
+                        }
+                        return Ok(r);
                     }
                     tapes.push((t, 0.0));
                 }

@@ -91,6 +91,12 @@ pub struct Args {
     /// Measure the scan itself, or the body model fitted to it (needs the body assets).
     #[arg(long, value_enum, default_value_t = On::Scan)]
     pub on: On,
+    /// With --on combined: measure the scan's vertices as they are. By default the scanner
+    /// noise (the scan's vertex-to-vertex deviation from the fitted body beyond what a clean
+    /// scan shows) is taken off first, since a tape rides on noise: 1 mm of it adds 2–4 mm to
+    /// girths and 1–2% to the area. The sheet's `denoised` says how much was taken.
+    #[arg(long)]
+    pub keep_noise: bool,
     /// Replace output files that exist.
     #[arg(long)]
     pub force: bool,
@@ -128,12 +134,13 @@ pub(crate) fn measure_one(
     units: Option<Units>,
     only: Option<&[String]>,
     on: On,
+    keep_noise: bool,
 ) -> anyhow::Result<Measured> {
     let scan = bodymark_api::scan::read(mesh_path)?.mesh;
     let lf = landmarks.map(LandmarkFile::read).transpose()?;
     let lp = landmarks.map(|p| p.display().to_string());
     let guide = lf.as_ref().zip(lp.as_deref());
-    let m = bodymark_api::measure::measure(
+    let m = bodymark_api::measure::measure_with(
         &scan,
         &super::segment::file_name(mesh_path),
         &mesh_path.display().to_string(),
@@ -141,6 +148,7 @@ pub(crate) fn measure_one(
         units,
         only,
         on.into(),
+        !keep_noise,
     )?;
     Ok(Measured { scan, m })
 }
@@ -235,6 +243,11 @@ fn render(m: &Measured, title: &str, out: &Path, size: u32, force: bool) -> anyh
 
 /// Run `bodymark measure`.
 pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
+    if args.keep_noise && args.on != On::Combined {
+        anyhow::bail!(
+            "--keep-noise applies to --on combined only (the noise filter needs the fitted body)"
+        );
+    }
     let only: Option<Vec<String>> = args.only.as_ref().map(|s| {
         s.split(',')
             .map(|x| x.trim().to_string())
@@ -268,6 +281,7 @@ pub fn run(args: Args, g: &Global) -> anyhow::Result<()> {
         args.units,
         only.as_deref(),
         args.on,
+        args.keep_noise,
     )?;
     write_output(&m.m.file, &out, fmt, args.force)?;
     if let Some(r) = &args.render {
@@ -344,8 +358,15 @@ fn run_directory(args: &Args, only: Option<&[String]>, g: &Global) -> anyhow::Re
                 continue;
             }
         }
-        match measure_one(path, lm.as_deref(), args.units, only, args.on)
-            .and_then(|m| write_output(&m.m.file, &out, fmt, args.force))
+        match measure_one(
+            path,
+            lm.as_deref(),
+            args.units,
+            only,
+            args.on,
+            args.keep_noise,
+        )
+        .and_then(|m| write_output(&m.m.file, &out, fmt, args.force))
         {
             Ok(()) => done += 1,
             Err(e) => failed.push((path.clone(), format!("{e:#}"))),
