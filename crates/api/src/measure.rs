@@ -231,6 +231,7 @@ fn measure_fitted(
     let t_prep = t0.elapsed().as_secs_f64();
     let (up, front) = f.frame;
     // the scan's noise taken off against the fitted body before the tapes and the area
+    let t_denoise = Instant::now();
     let denoised = (combined && denoise).then(|| {
         bodymark_measure::denoise::denoise_against(
             mesh,
@@ -239,6 +240,7 @@ fn measure_fitted(
             &bodymark_measure::denoise::DenoiseOptions::default(),
         )
     });
+    let t_denoise = t_denoise.elapsed().as_secs_f64();
     let input = if combined {
         BodyInput {
             mesh: denoised.as_ref().map_or(mesh, |d| &d.mesh),
@@ -299,7 +301,7 @@ fn measure_fitted(
     }
     extra.insert(
         "timings_s".into(),
-        serde_json::json!({"fit": t_prep, "measure": t_measure}),
+        serde_json::json!({"fit": t_prep, "denoise": t_denoise, "measure": t_measure}),
     );
     let file = sheet_file(name, units, guessed, &warnings, &sheet, extra);
     Ok(Measured {
