@@ -228,6 +228,7 @@ def measure(
     only: Optional[Sequence[str]] = None,
     on: str = "scan",
     name: str = "mesh",
+    keep_noise: bool = False,
 ) -> Dict[str, Any]:
     """Anthropometric measurements (ISO 8559-1 / ISO 7250-1): ``bodymark measure``.
 
@@ -240,6 +241,9 @@ def measure(
         on: ``"scan"`` (the scan itself), ``"fitted"`` (the body model fitted to it) or
             ``"combined"`` (the scan with the fitted body's landmarks and parts and the fitted
             surface under its holes: the most accurate); the last two need the body assets.
+        keep_noise: with ``on="combined"``, measure the scan's vertices as they are (by
+            default scanner noise is taken off against the fitted body first, and the
+            document's ``denoised`` says how much); ``--keep-noise`` of the command line.
 
     Returns:
         The ``.measurements.json`` document: lengths in mm, areas in m2, volumes in L, mass
@@ -247,6 +251,8 @@ def measure(
     """
     if on not in ("scan", "fitted", "combined"):
         raise ValueError(f"on must be 'scan', 'fitted' or 'combined'; got {on!r}")
+    if keep_noise and on != "combined":
+        raise ValueError("keep_noise applies to on='combined' only (the noise filter needs the fitted body)")
     vb, fb, _ = _arrays(vertices, faces)
     lj, lp = _landmarks(landmarks)
     text = _bodymark.measure(
@@ -258,6 +264,7 @@ def measure(
         landmarks_path=lp,
         only=None if only is None else list(only),
         on=on,
+        keep_noise=keep_noise,
     )
     return json.loads(text)
 

@@ -236,6 +236,11 @@ def test_measure_combined_agrees_with_the_cli(cli, body, tmp_path):
     assert abs(got["deformed_cylinders"]["volume_l"] - a["body_volume"]) < 0.05 * a["body_volume"]
     with pytest.raises(ValueError, match="combined"):
         bodymark.measure(v, f, units="m", on="both")
+    # the noise filter ran in both, and found the same spread of the scan against its fit
+    assert abs(got["denoised"]["detail_rms_mm"] - want["denoised"]["detail_rms_mm"]) < 0.05
+    assert 0.0 <= got["denoised"]["detail_kept"] <= 1.0
+    with pytest.raises(ValueError, match="keep_noise"):
+        bodymark.measure(v, f, units="m", on="scan", keep_noise=True)
 
 
 def test_methods_and_catalog():

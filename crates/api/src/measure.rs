@@ -16,7 +16,9 @@ pub enum On {
     /// The body model fitted to the scan: closed and complete.
     Fitted,
     /// The scan, with the fitted body's landmarks and parts, and the fitted body's surface
-    /// under the scan's holes for the tapes ([`bodymark_measure::Support`]).
+    /// under the scan's holes for the tapes ([`bodymark_measure::Support`]); the scan's
+    /// noise is taken off against the fitted body first ([`bodymark_measure::denoise`]) unless
+    /// [`measure_with`] is told not to.
     Combined,
 }
 
@@ -289,6 +291,7 @@ fn measure_fitted(
             "denoised".into(),
             serde_json::json!({
                 "against": "the fitted body",
+                "vertices_usable": d.usable,
                 "vertices_moved": d.moved,
                 "rms_move_mm": d.rms_move_mm,
                 "rms_residual_mm_before": d.rms_residual_mm.0,
@@ -296,6 +299,8 @@ fn measure_fitted(
                 "detail_rms_mm": d.detail_rms_mm,
                 "noise_estimate_mm": d.noise_mm,
                 "detail_kept": d.detail_kept,
+                "allowed_detail_rms_mm": d.allowed_mm,
+                "mean_edge_mm": d.mean_edge_mm,
             }),
         );
     }

@@ -178,7 +178,23 @@ fn the_example_body_is_fitted_measured_and_landmarked() {
     assert!(!raw.extra.contains_key("denoised"));
     let kept = dn.extra["denoised"]["detail_kept"].as_f64().unwrap();
     let noise = dn.extra["denoised"]["noise_estimate_mm"].as_f64().unwrap();
-    assert!(kept < 0.5, "detail kept {kept}");
+    // the example body is coarse (4,000 vertices, 22 mm edges): its clean facets already
+    // spread 0.7 mm against the fit, and the allowance grows with the edge
+    let clean_kept = c.extra["denoised"]["detail_kept"].as_f64().unwrap();
+    let clean_spread = c.extra["denoised"]["detail_rms_mm"].as_f64().unwrap();
+    let noisy_spread = dn.extra["denoised"]["detail_rms_mm"].as_f64().unwrap();
+    let allowed = dn.extra["denoised"]["allowed_detail_rms_mm"]
+        .as_f64()
+        .unwrap();
+    assert!(allowed > 0.3, "allowance {allowed} mm for 22 mm edges");
+    assert!(
+        noisy_spread > 1.3 * clean_spread,
+        "spread clean {clean_spread}, noisy {noisy_spread}"
+    );
+    assert!(
+        kept < 0.8 && kept < clean_kept,
+        "detail kept {kept} (clean {clean_kept})"
+    );
     assert!(noise > 0.4 && noise < 1.5, "noise estimate {noise} mm");
     // summed over the girths and the area, the filtered sheet is closer to the clean scan's
     let girths = [

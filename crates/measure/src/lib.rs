@@ -981,7 +981,8 @@ fn take(b: &Body, name: &str) -> Taken {
             // the lowest parallel plane (2 mm steps, up to 3 cm) whose tape is neck-sized
             // (at most 1.35 times the neck girth). Landmarks placed low on the neck (a
             // detector's or a fit's cervicale 2 cm down the back) are followed up to 6 cm,
-            // with a warning.
+            // with a warning and half the confidence; with no neck-sized tape at all, the
+            // fallback is taken from the first 3 cm as before.
             let mut tapes = Vec::new();
             for step in 0..=30 {
                 let anchor = (f + k) / 2.0 + n * (2.0 * step as f64);
@@ -994,14 +995,16 @@ fn take(b: &Body, name: &str) -> Taken {
                         if step > 15 {
                             r.1 *= 0.5;
                             r.4.push(format!(
-                                "the tape went round the neck alone only {} mm above cervicale \
+                                "the tape first went round the neck alone {} mm above cervicale \
                                  and jugulare: are they placed low?",
                                 2 * step
                             ));
                         }
                         return Ok(r);
                     }
-                    tapes.push((t, 0.0));
+                    if step <= 15 {
+                        tapes.push((t, 0.0));
+                    }
                 }
             }
             let mut r = girth_result(pick(tapes, false).map(|x| x.0), cf.min(ck), "neck base")?;

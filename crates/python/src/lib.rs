@@ -210,7 +210,7 @@ fn align<'py>(
 
 /// The measurement sheet: the JSON text of the `.measurements.json` document.
 #[pyfunction]
-#[pyo3(signature = (vertices, faces, name, units=None, landmarks_json=None, landmarks_path=None, only=None, on="scan"))]
+#[pyo3(signature = (vertices, faces, name, units=None, landmarks_json=None, landmarks_path=None, only=None, on="scan", keep_noise=false))]
 #[allow(clippy::too_many_arguments)]
 fn measure(
     py: Python<'_>,
@@ -222,6 +222,7 @@ fn measure(
     landmarks_path: Option<&str>,
     only: Option<Vec<String>>,
     on: &str,
+    keep_noise: bool,
 ) -> PyResult<String> {
     let mesh = mesh_from(vertices, faces)?;
     let units = units_of(units)?;
@@ -240,7 +241,7 @@ fn measure(
         }
     };
     py.detach(|| {
-        let m = bodymark_api::measure::measure(
+        let m = bodymark_api::measure::measure_with(
             &mesh,
             name,
             name,
@@ -248,6 +249,7 @@ fn measure(
             units,
             only.as_deref(),
             on,
+            !keep_noise,
         )?;
         Ok(serde_json::to_string(&m.file)?)
     })
