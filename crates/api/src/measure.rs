@@ -18,7 +18,7 @@ pub enum On {
     /// The scan, with the fitted body's landmarks and parts, and the fitted body's surface
     /// under the scan's holes for the tapes ([`bodymark_measure::Support`]); the scan's
     /// noise is taken off against the fitted body first ([`bodymark_measure::denoise`]) unless
-    /// [`measure_with`] is told not to.
+    /// [`measure`] is told not to.
     Combined,
 }
 
@@ -53,31 +53,15 @@ fn labels_to_input(input: &Mesh, working: &Mesh, labels: &[i32]) -> Vec<i32> {
 
 /// Measure `mesh` (named `name` in the document, `label` in messages): from the landmarks
 /// of `landmarks` (a file and its label) when given, else the built-in detector's; only the
-/// measurements of `only` when given.
+/// measurements of `only` when given. `denoise` turns [`On::Combined`]'s noise filter on (the
+/// scan's vertex-to-vertex deviation from the fitted body taken off where it exceeds a clean
+/// scan's, [`bodymark_measure::denoise`]); it does nothing in the other modes.
 ///
 /// # Errors
 /// Units that cannot be told, landmarks in other units, a mesh that cannot be segmented,
 /// detected or fitted, or an unknown measurement name.
-pub fn measure(
-    mesh: &Mesh,
-    name: &str,
-    label: &str,
-    landmarks: Option<(&LandmarkFile, &str)>,
-    units: Option<Units>,
-    only: Option<&[String]>,
-    on: On,
-) -> anyhow::Result<Measured> {
-    measure_with(mesh, name, label, landmarks, units, only, on, true)
-}
-
-/// [`measure`], with [`On::Combined`]'s noise filter on or off (`denoise`: the scan's
-/// vertex-to-vertex deviation from the fitted body taken off where it exceeds a clean scan's,
-/// [`bodymark_measure::denoise`]; no effect on the other modes).
-///
-/// # Errors
-/// As [`measure`].
 #[allow(clippy::too_many_arguments)]
-pub fn measure_with(
+pub fn measure(
     mesh: &Mesh,
     name: &str,
     label: &str,

@@ -203,24 +203,8 @@ pub fn denoise_against(
     let mid = abs_detail.len() / 2;
     let (_, m, _) = abs_detail.select_nth_unstable_by(mid, f64::total_cmp);
     let detail_var = (1.4826 * *m).powi(2);
-    let (mut edge_sum, mut edges) = (0.0, 0usize);
-    for f in &scan.faces {
-        for k in 0..3 {
-            let (a, b) = (f[k] as usize, f[(k + 1) % 3] as usize);
-            if a < b && a < n && b < n {
-                let l = (scan.positions[a] - scan.positions[b]).length();
-                if l.is_finite() {
-                    edge_sum += l;
-                    edges += 1;
-                }
-            }
-        }
-    }
-    out.mean_edge_mm = if edges > 0 {
-        edge_sum / edges as f64 * mm_per_unit
-    } else {
-        0.0
-    };
+    let edge = scan.mean_edge_length() * mm_per_unit;
+    out.mean_edge_mm = if edge.is_finite() { edge } else { 0.0 };
     let coarse = if opts.detail_edge_mm > 0.0 {
         (out.mean_edge_mm / opts.detail_edge_mm).powi(2).max(1.0)
     } else {

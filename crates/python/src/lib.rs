@@ -241,7 +241,7 @@ fn measure(
         }
     };
     py.detach(|| {
-        let m = bodymark_api::measure::measure_with(
+        let m = bodymark_api::measure::measure(
             &mesh,
             name,
             name,

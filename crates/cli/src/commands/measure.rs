@@ -140,7 +140,7 @@ pub(crate) fn measure_one(
     let lf = landmarks.map(LandmarkFile::read).transpose()?;
     let lp = landmarks.map(|p| p.display().to_string());
     let guide = lf.as_ref().zip(lp.as_deref());
-    let m = bodymark_api::measure::measure_with(
+    let m = bodymark_api::measure::measure(
         &scan,
         &super::segment::file_name(mesh_path),
         &mesh_path.display().to_string(),
