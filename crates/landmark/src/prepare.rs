@@ -46,8 +46,7 @@ impl PrepareOptions {
             && self.fill_holes == need.fill_holes
     }
 
-    /// The options that serve both `self` and `other` when they share a working resolution
-    /// and the hole filling.
+    /// The options that serve both `self` and `other` when they share a working resolution.
     pub fn union(&self, other: &PrepareOptions) -> Option<PrepareOptions> {
         (self.working_vertices == other.working_vertices && self.fill_holes == other.fill_holes)
             .then(|| PrepareOptions {
