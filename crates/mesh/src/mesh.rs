@@ -263,17 +263,28 @@ impl Mesh {
         }
     }
 
-    /// Mean edge length over all face edges (each interior edge counted twice).
+    /// Mean edge length over all face edges (each interior edge counted twice; edges at a
+    /// non-finite vertex left out, 0 when none is left).
     pub fn mean_edge_length(&self) -> f64 {
         if self.faces.is_empty() {
             return 0.0;
         }
-        let mut s = 0.0;
+        let (mut s, mut n) = (0.0, 0usize);
         for f in 0..self.faces.len() {
             let [a, b, c] = self.triangle(f);
-            s += (b - a).length() + (c - b).length() + (a - c).length();
+            for l in [(b - a).length(), (c - b).length(), (a - c).length()] {
+                // an edge at a non-finite vertex has no length
+                if l.is_finite() {
+                    s += l;
+                    n += 1;
+                }
+            }
         }
-        s / (3 * self.faces.len()) as f64
+        if n == 0 {
+            0.0
+        } else {
+            s / n as f64
+        }
     }
 
     /// Position of a surface point.
@@ -362,6 +373,23 @@ impl Mesh {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mean_edge_length_leaves_out_edges_at_non_finite_vertices() {
+        // two unit right triangles sharing the edge 0-2 (legs 1, hypotenuse √2)
+        let mut m = Mesh {
+            positions: vec![DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y],
+            faces: vec![[0, 1, 2], [0, 2, 3]],
+            ..Default::default()
+        };
+        let want = (4.0 + 2.0 * 2f64.sqrt()) / 6.0;
+        assert!((m.mean_edge_length() - want).abs() < 1e-12);
+        m.positions[3] = DVec3::new(f64::NAN, 0.0, 0.0);
+        // the second face keeps only its edge 0-2
+        let want = (2.0 + 2.0 * 2f64.sqrt()) / 4.0;
+        assert!((m.mean_edge_length() - want).abs() < 1e-12);
+        assert_eq!(Mesh::default().mean_edge_length(), 0.0);
+    }
 
     fn tetra() -> Mesh {
         // Outward-oriented unit right tetrahedron.
