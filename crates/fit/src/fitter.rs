@@ -5,6 +5,7 @@
 use crate::kinematics::{rotvec, FitModel, Linearization, Posed, State, COL_BONES, COL_SCALE};
 use crate::{Error, Result};
 use bodymark_mesh::bvh::Bvh;
+use bodymark_mesh::topology::Topology;
 use bodymark_mesh::{Mesh, SurfacePoint};
 use faer::linalg::solvers::Solve;
 use glam::{DMat3, DVec3};
@@ -151,6 +152,14 @@ pub const SCALE_RANGE: (f64, f64) = (0.3, 3.0);
 const SCALE_PRIOR: f64 = 1.0;
 /// Standard deviation of the scale prior.
 const SCALE_SD: f64 = 0.15;
+/// Share of scan samples whose normals must agree with the body's for signed pairing.
+const ORIENTED_SHARE: f64 = 0.9;
+/// The last surface round: `(reach m, kernel mm, landmark weight, least normal cosine)`.
+const LAST_ROUND: (f64, f64, f64, f64) = (0.02, 3.0, 0.02, 0.5);
+/// Most extra rounds of [`LAST_ROUND`] while the exact body's cost exceeds the linear one.
+const SETTLE_ROUNDS: usize = 3;
+/// Exact-over-linear cost ratio up to which the fit is settled.
+const SETTLE_TOLERANCE: f64 = 1.05;
 
 /// Geman–McClure IRLS weight for a residual `r` with scale `c`.
 fn gm(r: f64, c: f64) -> f64 {
@@ -205,6 +214,95 @@ struct Scan {
     face_normals: Vec<DVec3>,
     vertex_normals: Vec<DVec3>,
     samples: Vec<usize>,
+    /// Per face, `true` for each side (corner `k` to `k + 1`) on a hole's rim.
+    rim_sides: Vec<[bool; 3]>,
+    /// `true` for vertices on a hole's rim.
+    rim_vertices: Vec<bool>,
+    /// Whether the scan's normals agree with the body's (see [`Scan::orient`]): pairs then
+    /// have to face the same way, not just be parallel.
+    signed: bool,
+}
+
+impl Scan {
+    fn new(mesh: Mesh, samples: usize) -> Scan {
+        let topo = Topology::new(&mesh);
+        let mut rim_sides = vec![[false; 3]; mesh.face_count()];
+        for (f, sides) in topo.face_edges().iter().enumerate() {
+            for k in 0..3 {
+                rim_sides[f][k] = topo.edge_faces(sides[k] as usize).len() == 1;
+            }
+        }
+        Scan {
+            bvh: Bvh::new(&mesh),
+            face_normals: mesh.face_normals(),
+            vertex_normals: mesh.vertex_normals(),
+            samples: stride_pick(mesh.vertex_count(), samples),
+            rim_vertices: topo.boundary_vertices(),
+            rim_sides,
+            signed: false,
+            mesh,
+        }
+    }
+
+    /// Orient the scan's normals like the roughly placed body's, by the majority of the scan
+    /// samples, and make the pairing signed when at least [`ORIENTED_SHARE`] of them then
+    /// agree (a consistently wound scan): the inside of a thigh over a hole then no longer
+    /// pairs with the other thigh, whose surface faces the opposite way.
+    fn orient(&mut self, body: &Mesh) {
+        let bvh = Bvh::new(body);
+        let normals = body.face_normals();
+        let (agree, total) = self
+            .samples
+            .par_iter()
+            .filter_map(|&i| {
+                let h = bvh.closest_point_within(self.mesh.positions[i], 0.03)?;
+                let d = normals[h.point.face as usize].dot(self.vertex_normals[i]);
+                (d.abs() > 0.5).then_some((usize::from(d > 0.0), 1usize))
+            })
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        if total == 0 {
+            return;
+        }
+        let mut share = agree as f64 / total as f64;
+        if share < 0.5 {
+            for n in self
+                .face_normals
+                .iter_mut()
+                .chain(self.vertex_normals.iter_mut())
+            {
+                *n = -*n;
+            }
+            share = 1.0 - share;
+        }
+        self.signed = share >= ORIENTED_SHARE;
+        log::debug!(
+            "fit: scan normals agree with the body's at {share:.3}; signed pairing {}",
+            self.signed
+        );
+    }
+
+    /// Whether a pair's normals are compatible (cosine at least `min_cos`).
+    fn compatible(&self, a: DVec3, b: DVec3, min_cos: f64) -> bool {
+        let c = a.dot(b);
+        if self.signed {
+            c >= min_cos
+        } else {
+            c.abs() >= min_cos
+        }
+    }
+
+    /// Whether a closest point lies on a hole's rim: a body point over a hole finds its
+    /// closest scan point there, and pairing the two would pull the body towards the rim
+    /// (Turk & Levoy 1994, "Zippered polygon meshes", §4: pairs on a boundary are dropped).
+    fn on_rim(&self, p: &SurfacePoint) -> bool {
+        const EPS: f64 = 1e-9;
+        let f = p.face as usize;
+        let corners = self.mesh.faces[f];
+        (0..3).any(|k| {
+            (self.rim_sides[f][k] && p.bary[(k + 2) % 3] < EPS)
+                || (p.bary[k] > 1.0 - EPS && self.rim_vertices[corners[k] as usize])
+        })
+    }
 }
 
 /// The fitter: the model and its precomputed parts.
@@ -315,13 +413,7 @@ impl<'m> Fitter<'m> {
         let t = Instant::now();
         let mut mesh = input.mesh.clone();
         mesh.scale(input.metres_per_unit);
-        let scan = Scan {
-            bvh: Bvh::new(&mesh),
-            face_normals: mesh.face_normals(),
-            vertex_normals: mesh.vertex_normals(),
-            samples: stride_pick(mesh.vertex_count(), opts.scan_samples),
-            mesh,
-        };
+        let mut scan = Scan::new(mesh, opts.scan_samples);
         let lms: Vec<(usize, DVec3, f64)> = input
             .landmarks
             .iter()
@@ -358,14 +450,18 @@ impl<'m> Fitter<'m> {
         }
         timings.push(("landmarks".to_string(), t.elapsed().as_secs_f64()));
 
-        // Stage 2: the surface, three rounds with tighter trimming.
+        // Stage 2: the surface, five rounds with tighter trimming.
         let t = Instant::now();
+        {
+            let posed = fm.pose(&lin, &st);
+            scan.orient(&fm.model.skin.mesh(posed.p));
+        }
         for (round, &(dmax, c, alm, cos)) in [
             (0.10, 25.0, 0.5, 0.0),
             (0.07, 18.0, 0.3, 0.2),
             (0.05, 12.0, 0.2, 0.3),
             (0.03, 6.0, 0.05, 0.5),
-            (0.02, 3.0, 0.02, 0.5),
+            LAST_ROUND,
         ]
         .iter()
         .enumerate()
@@ -383,7 +479,33 @@ impl<'m> Fitter<'m> {
             );
             costs.push((format!("surface round {}", round + 1), cst));
         }
+        // Settle: the rounds minimise the linearised body, and the shape's nonlinear part (the
+        // race weights normalised to sum 1, multiplied into every macro weight) can leave the
+        // true body a few mm worse; repeat the last round about the new shape until the true
+        // cost agrees with the linear one.
+        let (dmax, c, alm, cos) = LAST_ROUND;
+        let terms_of = |posed: &Posed| {
+            let mut terms = self.landmark_terms(posed, &lms, alm, 40.0);
+            terms.extend(self.surface_terms(&scan, posed, dmax, c, cos));
+            terms
+        };
+        let mut linear = costs.last().map_or(f64::INFINITY, |c| c.1);
         lin = fm.linearize(&st.shape)?;
+        for k in 0..SETTLE_ROUNDS {
+            let posed = fm.pose(&lin, &st);
+            let exact = self
+                .evaluate(&lin, &st, &posed, &terms_of(&posed), false)
+                .cost;
+            if exact <= linear * SETTLE_TOLERANCE {
+                break;
+            }
+            linear = self.lm(&lin, &mut st, opts.surface_iterations, |_, posed| {
+                terms_of(posed)
+            });
+            log::info!("fit: settle {}: cost {exact:.2} -> {linear:.2}", k + 1);
+            costs.push((format!("settle {}", k + 1), linear));
+            lin = fm.linearize(&st.shape)?;
+        }
         let posed = fm.pose(&lin, &st);
         timings.push(("shape and pose".to_string(), t.elapsed().as_secs_f64()));
 
@@ -476,8 +598,11 @@ impl<'m> Fitter<'m> {
             .par_iter()
             .filter_map(|&v| {
                 let h = scan.bvh.closest_point_within(posed.p[v], dmax)?;
+                if scan.on_rim(&h.point) {
+                    return None;
+                }
                 let n = scan.face_normals[h.point.face as usize];
-                if n.dot(normals[v]).abs() < min_cos {
+                if !scan.compatible(n, normals[v], min_cos) {
                     return None;
                 }
                 let r = n.dot(posed.p[v] - h.position) * MM;
@@ -503,7 +628,7 @@ impl<'m> Fitter<'m> {
                 let h = bvh.closest_point_within(q, dmax)?;
                 let tri = self.open_tris[h.point.face as usize];
                 let n = open.face_normal(h.point.face as usize);
-                if n.dot(scan.vertex_normals[i]).abs() < min_cos {
+                if !scan.compatible(n, scan.vertex_normals[i], min_cos) {
                     return None;
                 }
                 let r = n.dot(h.position - q) * MM;
@@ -677,6 +802,9 @@ impl<'m> Fitter<'m> {
             let terms = terms_of(st, &posed);
             let nm = self.evaluate(lin, st, &posed, &terms, true);
             let cost0 = nm.cost;
+            if last.is_infinite() {
+                log::debug!("fit: lm start cost {cost0:.2}");
+            }
             let mut accepted = false;
             for _ in 0..8 {
                 let a = faer::Mat::<f64>::from_fn(np, np, |i, j| {
@@ -898,4 +1026,93 @@ pub fn project_landmarks(fm: &FitModel, fitted: &Fitted, scan: &Mesh) -> Vec<Pro
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bodymark_mesh::shapes;
+
+    /// A unit sphere with the faces around vertex 0 taken out (one hole), and its vertex 0.
+    fn holed_sphere() -> (Mesh, DVec3) {
+        let s = shapes::icosphere(1.0, 3);
+        let faces = s
+            .faces
+            .iter()
+            .copied()
+            .filter(|f| !f.contains(&0))
+            .collect();
+        (
+            Mesh {
+                positions: s.positions.clone(),
+                faces,
+                ..Default::default()
+            },
+            s.positions[0],
+        )
+    }
+
+    #[test]
+    fn pairs_on_a_holes_rim_are_told_apart() {
+        let (mesh, centre) = holed_sphere();
+        let scan = Scan::new(mesh, 10_000);
+        assert_eq!(scan.rim_vertices.iter().filter(|&&r| r).count(), 5);
+        // the closest scan point to the hole's centre is on its rim
+        let h = scan.bvh.closest_point(centre * 1.01);
+        assert!(scan.on_rim(&h.point));
+        // the opposite side's closest point is inside a face
+        let h = scan.bvh.closest_point(-centre * 1.01);
+        assert!(!scan.on_rim(&h.point));
+        // a face's side on the rim: its midpoint
+        let f = (0..scan.mesh.face_count())
+            .find(|&f| scan.rim_sides[f].iter().any(|&r| r))
+            .unwrap();
+        let k = scan.rim_sides[f].iter().position(|&r| r).unwrap();
+        let mut bary = [0.0; 3];
+        bary[k] = 0.5;
+        bary[(k + 1) % 3] = 0.5;
+        assert!(scan.on_rim(&SurfacePoint {
+            face: f as u32,
+            bary
+        }));
+        bary = [1.0 / 3.0; 3];
+        assert!(!scan.on_rim(&SurfacePoint {
+            face: f as u32,
+            bary
+        }));
+    }
+
+    #[test]
+    fn an_inside_out_scan_is_oriented_like_the_body() {
+        let body = shapes::icosphere(1.0, 3);
+        let (mut mesh, _) = holed_sphere();
+        for f in &mut mesh.faces {
+            f.swap(1, 2);
+        }
+        let mut scan = Scan::new(mesh, 10_000);
+        // inward normals before
+        assert!(scan.vertex_normals[5].dot(scan.mesh.positions[5]) < 0.0);
+        scan.orient(&body);
+        assert!(scan.signed);
+        assert!(scan.vertex_normals[5].dot(scan.mesh.positions[5]) > 0.9);
+        let f = 7;
+        let c = scan.mesh.faces[f]
+            .iter()
+            .map(|&v| scan.mesh.positions[v as usize])
+            .sum::<DVec3>();
+        assert!(scan.face_normals[f].dot(c) > 0.0);
+        // signed pairing: a pair facing opposite ways is no longer compatible
+        let n = scan.vertex_normals[5];
+        assert!(scan.compatible(n, n, 0.5));
+        assert!(!scan.compatible(n, -n, 0.5));
+        // a scan whose faces disagree (half flipped) keeps unsigned pairing
+        let (mut mixed, _) = holed_sphere();
+        for f in mixed.faces.iter_mut().step_by(2) {
+            f.swap(1, 2);
+        }
+        let mut scan = Scan::new(mixed, 10_000);
+        scan.orient(&body);
+        assert!(!scan.signed);
+        assert!(scan.compatible(n, -n, 0.5));
+    }
 }

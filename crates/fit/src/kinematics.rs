@@ -53,6 +53,10 @@ pub const MACRO: [&str; 8] = [
     "firmness",
 ];
 
+/// The race mix, fitted after [`MACRO`] (anny normalises the three weights to sum 1, so one
+/// direction of the three is free and held by the shape prior; 0.5 each is one third each).
+pub const RACE: [&str; 3] = ["african", "asian", "caucasian"];
+
 /// Shape-vector step of the finite differences that linearise the blend shapes.
 const FD_STEP: f64 = 0.04;
 
@@ -188,6 +192,13 @@ impl<'m> FitModel<'m> {
         let mut shape_hi = vec![1.0; 8];
         let mut shape_mean = vec![0.5, 0.6, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5];
         let mut shape_sd = vec![1.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5];
+        for n in RACE {
+            shape_names.push(n.to_string());
+            shape_lo.push(0.0);
+            shape_hi.push(1.0);
+            shape_mean.push(0.5);
+            shape_sd.push(0.5);
+        }
         for n in model.local_change_names() {
             shape_names.push(n.to_string());
             shape_lo.push(-1.0);
@@ -243,7 +254,7 @@ impl<'m> FitModel<'m> {
         }
     }
 
-    /// The phenotype of a shape vector (race one third each).
+    /// The phenotype of a shape vector ([`MACRO`], [`RACE`], then the local changes).
     pub fn phenotype(&self, s: &[f64]) -> Phenotype {
         let mut p = Phenotype::default();
         for (k, name) in self.shape_names.iter().enumerate() {
@@ -257,6 +268,9 @@ impl<'m> FitModel<'m> {
                 "proportions" => p.proportions = v,
                 "cupsize" => p.cupsize = v,
                 "firmness" => p.firmness = v,
+                "african" => p.african = v,
+                "asian" => p.asian = v,
+                "caucasian" => p.caucasian = v,
                 _ => {
                     p.local.insert(name.clone(), v);
                 }

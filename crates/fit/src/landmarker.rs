@@ -75,6 +75,16 @@ fn confidence(distance_mm: f64) -> f64 {
     (-(distance_mm / 10.0).powi(2)).exp()
 }
 
+/// The fit from the capped start is replaced by the one from the open start when its
+/// shape-and-pose fit stays this many times further from the scan ([`fit_distance`]).
+pub const RESTART_RATIO: f64 = 1.25;
+
+/// How far the shape-and-pose fit stays from the scan (mm): the mean of both directions'
+/// distances.
+fn fit_distance(f: &Fitted) -> f64 {
+    0.5 * (f.residuals_blend.scan_to_body_mean_mm + f.residuals_blend.body_to_scan_mean_mm)
+}
+
 /// Fit a scan: the default detector (or `guide`) gives the body frame and the landmarks the
 /// fit starts from.
 ///
@@ -88,29 +98,82 @@ pub fn fit_scan(
     guide: Option<&[GuideLandmark]>,
     opts: &FitOptions,
 ) -> Result<ScanFit> {
-    let t = Instant::now();
     let phds = bodymark_landmark::phds::builtin_phds()?;
-    let (pred, seg) = phds.predict_with_segmentation(mesh)?;
-    let detector_seconds = t.elapsed().as_secs_f64();
-    let mut warnings = pred.warnings.clone();
-    let detected: Vec<GuideLandmark> = pred
-        .landmarks
-        .iter()
-        .map(|d| GuideLandmark {
-            name: d.name.to_string(),
-            position: d.position,
-            confidence: d.confidence,
-        })
-        .collect();
-    let lms = guide.unwrap_or(&detected);
-    let input = FitInput {
-        mesh,
-        metres_per_unit,
-        up: seg.frame.up,
-        front: seg.frame.front,
-        landmarks: lms,
+    let mut rim_vertices = vec![false; mesh.vertex_count()];
+    for l in bodymark_mesh::holes::boundary_loops(mesh) {
+        for v in l {
+            rim_vertices[v as usize] = true;
+        }
+    }
+    let holed = guide.is_none() && rim_vertices.iter().any(|&r| r);
+    // a landmark at a hole's rim stands for one inside the hole, where the detector cannot
+    // see (on a cap it is moved to the rim): the fit does not start from it
+    let usable = |pred: &Prediction| -> Vec<GuideLandmark> {
+        pred.landmarks
+            .iter()
+            .filter(|d| {
+                !rim_vertices
+                    .get(d.vertex as usize)
+                    .copied()
+                    .unwrap_or(false)
+            })
+            .map(|d| GuideLandmark {
+                name: d.name.to_string(),
+                position: d.position,
+                confidence: d.confidence,
+            })
+            .collect()
     };
-    let fitted = fitter.fit(&input, opts)?;
+    let t = Instant::now();
+    let (open, open_seg) = phds.predict_with_segmentation(mesh)?;
+    let open_guide = usable(&open);
+    let fit_from = |guide_lms: &[GuideLandmark], seg: &bodymark_segment::Segmentation| {
+        let input = FitInput {
+            mesh,
+            metres_per_unit,
+            up: seg.frame.up,
+            front: seg.frame.front,
+            landmarks: guide.unwrap_or(guide_lms),
+        };
+        fitter.fit(&input, opts)
+    };
+    let (pred, seg, fitted, detector_seconds) = if holed {
+        // Holes mislead the detector, and capping them misleads it the other way (on 30
+        // synthetic bodies with 6-camera holes the pelvis landmarks came out 5–14 mm too
+        // high on the open scan and 10–20 mm too low on the capped one, and with the crotch
+        // hidden the surface fit does not correct them): the fit starts from the midpoint of
+        // the two, the capped scan's detection giving the frame and the extremities. A start
+        // can still leave the fit in a local minimum far from the scan, so the scan is also
+        // fitted from the open detection, and that fit is kept when the first one stays
+        // clearly further from the scan ([`RESTART_RATIO`]).
+        let (capped, seg) = phds.predict_with_segmentation_filled(mesh, true)?;
+        let detector_seconds = t.elapsed().as_secs_f64();
+        let mut mid = usable(&capped);
+        for g in &mut mid {
+            if let Some(o) = open_guide.iter().find(|o| o.name == g.name) {
+                g.position = (g.position + o.position) * 0.5;
+                g.confidence = g.confidence.min(o.confidence);
+            }
+        }
+        match (fit_from(&mid, &seg), fit_from(&open_guide, &open_seg)) {
+            (Ok(a), Ok(b)) if fit_distance(&a) > RESTART_RATIO * fit_distance(&b) => {
+                log::info!(
+                    "fit: the fit from the open scan's detection is closer to the scan ({:.2} vs {:.2} mm): kept",
+                    fit_distance(&b),
+                    fit_distance(&a)
+                );
+                (open, open_seg, b, detector_seconds)
+            }
+            (Ok(a), _) => (capped, seg, a, detector_seconds),
+            (Err(_), Ok(b)) => (open, open_seg, b, detector_seconds),
+            (Err(e), Err(_)) => return Err(e),
+        }
+    } else {
+        let detector_seconds = t.elapsed().as_secs_f64();
+        let fitted = fit_from(&open_guide, &open_seg)?;
+        (open, open_seg, fitted, detector_seconds)
+    };
+    let mut warnings = pred.warnings.clone();
     if fitted.residuals.body_uncovered > 0.2 {
         warnings.push(format!(
             "{:.0}% of the fitted body is more than 30 mm from the scan (holes or missing parts): landmarks there are the model's guess",
@@ -139,12 +202,7 @@ pub fn fit_scan(
     // reach (a limb the fit missed), the detector's landmark is kept.
     let body = fitter.fm.model.skin.mesh(fitted.vertices.clone());
     let bvh = bodymark_mesh::bvh::Bvh::new(&body);
-    let mut rim = vec![false; mesh.vertex_count()];
-    for l in bodymark_mesh::holes::boundary_loops(mesh) {
-        for v in l {
-            rim[v as usize] = true;
-        }
-    }
+    let rim = &rim_vertices;
     let centre = body.positions.iter().sum::<DVec3>() / body.positions.len().max(1) as f64;
     let far: Vec<bool> = {
         use rayon::prelude::*;

@@ -22,6 +22,9 @@ pub struct PrepareOptions {
     pub working_vertices: usize,
     /// Laplace–Beltrami eigenpairs of the working mesh to keep (0: none).
     pub eigenpairs: usize,
+    /// Cap the scan's holes before the resampling ([`WorkingMesh::with_fill`]; default off:
+    /// the models were trained on open meshes).
+    pub fill_holes: bool,
 }
 
 impl Default for PrepareOptions {
@@ -29,23 +32,28 @@ impl Default for PrepareOptions {
         PrepareOptions {
             working_vertices: 2048,
             eigenpairs: 100,
+            fill_holes: false,
         }
     }
 }
 
 impl PrepareOptions {
     /// Whether a body prepared with `self` serves a method that asks for `need`: the same
-    /// working resolution and at least as many eigenpairs.
+    /// working resolution, at least as many eigenpairs and the same hole filling.
     pub fn serves(&self, need: &PrepareOptions) -> bool {
-        self.working_vertices == need.working_vertices && self.eigenpairs >= need.eigenpairs
+        self.working_vertices == need.working_vertices
+            && self.eigenpairs >= need.eigenpairs
+            && self.fill_holes == need.fill_holes
     }
 
     /// The options that serve both `self` and `other` when they share a working resolution.
     pub fn union(&self, other: &PrepareOptions) -> Option<PrepareOptions> {
-        (self.working_vertices == other.working_vertices).then(|| PrepareOptions {
-            working_vertices: self.working_vertices,
-            eigenpairs: self.eigenpairs.max(other.eigenpairs),
-        })
+        (self.working_vertices == other.working_vertices && self.fill_holes == other.fill_holes)
+            .then(|| PrepareOptions {
+                working_vertices: self.working_vertices,
+                eigenpairs: self.eigenpairs.max(other.eigenpairs),
+                fill_holes: self.fill_holes,
+            })
     }
 }
 
@@ -92,7 +100,7 @@ impl<'a> PreparedBody<'a> {
         let t = Instant::now();
         let mut segmenter = bodymark_segment::Segmenter::default_model()
             .map_err(|e| Error::Other(format!("the embedded segmenter: {e}")))?;
-        let working = WorkingMesh::new(input, options.working_vertices)?;
+        let working = WorkingMesh::with_fill(input, options.working_vertices, options.fill_holes)?;
         let resample_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let mut so = segmenter.options().clone();
@@ -253,5 +261,13 @@ mod tests {
         };
         assert!(!a.serves(&c));
         assert_eq!(a.union(&c), None);
+        // a body prepared with its holes capped serves only methods that ask for that
+        let d = PrepareOptions {
+            fill_holes: true,
+            ..a
+        };
+        assert!(!a.serves(&d) && !d.serves(&a));
+        assert!(d.serves(&d));
+        assert_eq!(a.union(&d), None);
     }
 }

@@ -374,6 +374,7 @@ impl HeatKpSettings {
     /// The shared preparation these settings need.
     pub fn prepare_options(&self) -> PrepareOptions {
         PrepareOptions {
+            fill_holes: false,
             working_vertices: self.working_vertices,
             eigenpairs: self.eigenpairs,
         }

@@ -325,6 +325,7 @@ impl Settings {
     /// The shared preparation these settings need.
     pub fn prepare_options(&self) -> PrepareOptions {
         PrepareOptions {
+            fill_holes: false,
             working_vertices: self.working_vertices,
             eigenpairs: self.eigenpairs,
         }

@@ -222,6 +222,7 @@ impl MrfSettings {
     /// The shared preparation these settings need (no eigenpairs: the method is geodesic).
     pub fn prepare_options(&self) -> PrepareOptions {
         PrepareOptions {
+            fill_holes: false,
             working_vertices: self.working_vertices,
             eigenpairs: 0,
         }

@@ -1058,6 +1058,7 @@ impl Phds {
     pub fn prepare_options(&self) -> crate::PrepareOptions {
         let spectral = self.settings.features.blocks.iter().any(|b| b.spectral());
         crate::PrepareOptions {
+            fill_holes: false,
             working_vertices: self.settings.working_vertices,
             eigenpairs: if spectral {
                 self.settings.features.eigenpairs
@@ -1078,7 +1079,24 @@ impl Phds {
         &self,
         mesh: &Mesh,
     ) -> Result<(Prediction, bodymark_segment::Segmentation)> {
-        let body = crate::PreparedBody::new(mesh, self.prepare_options())?;
+        self.predict_with_segmentation_filled(mesh, false)
+    }
+
+    /// [`Phds::predict_with_segmentation`] with the scan's holes capped first when `fill`
+    /// ([`crate::PrepareOptions::fill_holes`]).
+    ///
+    /// # Errors
+    /// As [`Landmarker::predict`].
+    pub fn predict_with_segmentation_filled(
+        &self,
+        mesh: &Mesh,
+        fill: bool,
+    ) -> Result<(Prediction, bodymark_segment::Segmentation)> {
+        let options = crate::PrepareOptions {
+            fill_holes: fill,
+            ..self.prepare_options()
+        };
+        let body = crate::PreparedBody::new(mesh, options)?;
         let pred = self.predict_on(&body)?;
         Ok((pred, body.segmentation))
     }

@@ -22,7 +22,12 @@ pub struct WorkingMesh {
     pub dropped_area_fraction: f64,
     /// Isolated vertices, spikes and debris the repair fixed before anything else.
     pub outliers: OutlierReport,
+    /// Holes capped before the resampling ([`WorkingMesh::with_fill`]; 0 without).
+    pub filled_holes: usize,
 }
+
+/// Jacobi iterations of the caps' fairing ([`WorkingMesh::with_fill`]).
+const FILL_FAIRING: usize = 50;
 
 impl WorkingMesh {
     /// Repair `input` (merge duplicates, move spike vertices back, drop degenerate faces,
@@ -35,6 +40,20 @@ impl WorkingMesh {
     /// [`Error::Input`] for an empty mesh, one with fewer than [`MIN_FACES`] faces, or one
     /// the repair or simplifier cannot handle.
     pub fn new(input: &Mesh, target: usize) -> Result<WorkingMesh> {
+        WorkingMesh::with_fill(input, target, false)
+    }
+
+    /// [`WorkingMesh::new`], and with `fill` every hole of the repaired mesh capped and faired
+    /// ([`bodymark_mesh::holes::fill_holes_fair`]) before the resampling: scanner holes cut
+    /// the heat flow and the geodesics the descriptors read (on 20 synthetic bodies with
+    /// 6-camera holes the `phds` landmarks went from 18.5 to 14.0 mm mean error, though a cap
+    /// over a hole that spans a limb and the torso webs them: elbows 10 → 24 mm). The caps'
+    /// vertices are working vertices like the others; the back-map puts a landmark on one
+    /// onto the input's nearest surface point.
+    ///
+    /// # Errors
+    /// As [`WorkingMesh::new`].
+    pub fn with_fill(input: &Mesh, target: usize, fill: bool) -> Result<WorkingMesh> {
         if input.is_empty() || input.vertex_count() == 0 {
             return Err(Error::Input(
                 "the mesh is empty (no faces); bodymark needs a triangle mesh of a body".into(),
@@ -70,6 +89,14 @@ impl WorkingMesh {
                 repaired.face_count()
             )));
         }
+        let mut repaired = repaired;
+        let filled = if fill {
+            bodymark_mesh::holes::fill_holes_fair(&mut repaired, FILL_FAIRING)
+                .filled
+                .holes
+        } else {
+            0
+        };
         let base = if repaired.vertex_count() < target {
             subdivide_to(&repaired, target)
                 .map_err(|e| Error::Input(format!("subdividing the mesh failed: {e}")))?
@@ -84,6 +111,7 @@ impl WorkingMesh {
             input_vertices: input.vertex_count(),
             dropped_area_fraction: dropped,
             outliers: report.outliers,
+            filled_holes: filled,
         })
     }
 
@@ -211,6 +239,44 @@ mod tests {
         let back = BackMap::new(&fine);
         let p = back.project(w.mesh.positions[10]).unwrap();
         assert!((fine.point_at(&p) - w.mesh.positions[10]).length() < 1e-9);
+    }
+
+    #[test]
+    fn capping_closes_the_holes_before_the_resampling() {
+        let s = shapes::icosphere(1.0, 4);
+        // two holes: the faces around vertices 0 and 1 (far apart on the sphere)
+        let far = (0..s.vertex_count())
+            .max_by(|&a, &b| {
+                let (da, db) = (
+                    s.positions[a].distance(s.positions[0]),
+                    s.positions[b].distance(s.positions[0]),
+                );
+                da.total_cmp(&db)
+            })
+            .unwrap() as u32;
+        let faces: Vec<[u32; 3]> = s
+            .faces
+            .iter()
+            .copied()
+            .filter(|f| !f.contains(&0) && !f.contains(&far))
+            .collect();
+        let holed = Mesh::new(s.positions.clone(), faces).unwrap();
+        let open = WorkingMesh::new(&holed, 1000).unwrap();
+        assert_eq!(open.filled_holes, 0);
+        assert_eq!(bodymark_mesh::holes::boundary_loops(&open.mesh).len(), 2);
+        let capped = WorkingMesh::with_fill(&holed, 1000, true).unwrap();
+        assert_eq!(capped.filled_holes, 2);
+        assert!(bodymark_mesh::holes::boundary_loops(&capped.mesh).is_empty());
+        let n = capped.mesh.vertex_count() as f64;
+        assert!((n - 1000.0).abs() <= 0.05 * 1000.0, "{n}");
+        // the faired caps continue the sphere: every working vertex near radius 1
+        let worst = capped
+            .mesh
+            .positions
+            .iter()
+            .map(|p| (p.length() - 1.0).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 0.05, "{worst}");
     }
 
     #[test]
