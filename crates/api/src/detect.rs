@@ -110,7 +110,7 @@ pub fn detect(
 /// [`detect`] with several landmarkers on one mesh, the scan prepared once
 /// ([`bodymark_landmark::PreparedBody`]: working mesh, segments, frame, eigenpairs) for every
 /// method whose preparation the shared one serves (the union of their needs at one working
-/// resolution, e.g. `phds,kcca`); a method that needs another resolution, or none, works on
+/// resolution and hole filling, e.g. `phds,kcca`); a method that needs another, or none, works on
 /// the mesh alone. One result per landmarker, in order: one method's refusal does not stop
 /// the others.
 ///

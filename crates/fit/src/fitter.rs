@@ -49,7 +49,8 @@ pub struct FitOptions {
     pub body_samples: usize,
     /// Levenberg–Marquardt iterations of the landmark stage.
     pub landmark_iterations: usize,
-    /// Iterations per round of the surface stage (three rounds, each tighter).
+    /// Iterations per round of the surface stage (five rounds, each tighter, and the settle
+    /// rounds).
     pub surface_iterations: usize,
     /// Membrane weight of the offset stage (per vertex, against a data weight of 1).
     pub offset_smoothness: f64,
@@ -156,7 +157,8 @@ const SCALE_SD: f64 = 0.15;
 const ORIENTED_SHARE: f64 = 0.9;
 /// The last surface round: `(reach m, kernel mm, landmark weight, least normal cosine)`.
 const LAST_ROUND: (f64, f64, f64, f64) = (0.02, 3.0, 0.02, 0.5);
-/// Most extra rounds of [`LAST_ROUND`] while the exact body's cost exceeds the linear one.
+/// Most extra rounds of [`LAST_ROUND`] while the exact body's cost exceeds the linear one
+/// (by more than [`SETTLE_TOLERANCE`] on the same terms).
 const SETTLE_ROUNDS: usize = 3;
 /// Exact-over-linear cost ratio up to which the fit is settled.
 const SETTLE_TOLERANCE: f64 = 1.05;
@@ -479,32 +481,41 @@ impl<'m> Fitter<'m> {
             );
             costs.push((format!("surface round {}", round + 1), cst));
         }
-        // Settle: the rounds minimise the linearised body, and the shape's nonlinear part (the
-        // race weights normalised to sum 1, multiplied into every macro weight) can leave the
-        // true body a few mm worse; repeat the last round about the new shape until the true
-        // cost agrees with the linear one.
+        // Settle: the rounds minimise the linearised body, and the shape is not linear in
+        // its parameters (the race weights are normalised to sum 1, the macro targets' hat
+        // weights are piecewise linear), which can leave the exact body a few mm worse; while
+        // the same terms cost clearly more on the exact body than on the linear model, the
+        // last round is repeated about the new shape.
         let (dmax, c, alm, cos) = LAST_ROUND;
         let terms_of = |posed: &Posed| {
             let mut terms = self.landmark_terms(posed, &lms, alm, 40.0);
             terms.extend(self.surface_terms(&scan, posed, dmax, c, cos));
             terms
         };
-        let mut linear = costs.last().map_or(f64::INFINITY, |c| c.1);
-        lin = fm.linearize(&st.shape)?;
-        for k in 0..SETTLE_ROUNDS {
-            let posed = fm.pose(&lin, &st);
-            let exact = self
-                .evaluate(&lin, &st, &posed, &terms_of(&posed), false)
+        for k in 0..=SETTLE_ROUNDS {
+            let exact_lin = fm.linearize(&st.shape)?;
+            let posed = fm.pose(&exact_lin, &st);
+            let terms = terms_of(&posed);
+            let exact = self.evaluate(&exact_lin, &st, &posed, &terms, false).cost;
+            let linear = self
+                .evaluate(&lin, &st, &fm.pose(&lin, &st), &terms, false)
                 .cost;
-            if exact <= linear * SETTLE_TOLERANCE {
+            lin = exact_lin;
+            if k == SETTLE_ROUNDS || exact <= linear * SETTLE_TOLERANCE {
                 break;
             }
-            linear = self.lm(&lin, &mut st, opts.surface_iterations, |_, posed| {
+            let settled = self.lm(&lin, &mut st, opts.surface_iterations, |_, posed| {
                 terms_of(posed)
             });
-            log::info!("fit: settle {}: cost {exact:.2} -> {linear:.2}", k + 1);
-            costs.push((format!("settle {}", k + 1), linear));
-            lin = fm.linearize(&st.shape)?;
+            log::info!(
+                "fit: settle {}: cost {exact:.2} (linear {linear:.2}) -> {settled:.2}",
+                k + 1
+            );
+            costs.push((format!("settle {}", k + 1), settled));
+            if settled >= exact {
+                // no step taken: `lin` is still the linearisation at the state
+                break;
+            }
         }
         let posed = fm.pose(&lin, &st);
         timings.push(("shape and pose".to_string(), t.elapsed().as_secs_f64()));
@@ -802,9 +813,6 @@ impl<'m> Fitter<'m> {
             let terms = terms_of(st, &posed);
             let nm = self.evaluate(lin, st, &posed, &terms, true);
             let cost0 = nm.cost;
-            if last.is_infinite() {
-                log::debug!("fit: lm start cost {cost0:.2}");
-            }
             let mut accepted = false;
             for _ in 0..8 {
                 let a = faer::Mat::<f64>::from_fn(np, np, |i, j| {

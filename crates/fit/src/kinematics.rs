@@ -75,7 +75,7 @@ pub const COL_BONES: usize = 4;
 pub struct FitModel<'m> {
     /// The body model.
     pub model: &'m BodyModel,
-    /// Names of the shape parameters: [`MACRO`], then the model's local changes.
+    /// Names of the shape parameters: [`MACRO`], [`RACE`], then the model's local changes.
     pub shape_names: Vec<String>,
     /// Lower bounds of the shape parameters.
     pub shape_lo: Vec<f64>,

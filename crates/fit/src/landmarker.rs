@@ -99,12 +99,8 @@ pub fn fit_scan(
     opts: &FitOptions,
 ) -> Result<ScanFit> {
     let phds = bodymark_landmark::phds::builtin_phds()?;
-    let mut rim_vertices = vec![false; mesh.vertex_count()];
-    for l in bodymark_mesh::holes::boundary_loops(mesh) {
-        for v in l {
-            rim_vertices[v as usize] = true;
-        }
-    }
+    // rims as the fitter sees them: vertices of edges with one face
+    let rim_vertices = bodymark_mesh::topology::Topology::new(mesh).boundary_vertices();
     let holed = guide.is_none() && rim_vertices.iter().any(|&r| r);
     // a landmark at a hole's rim stands for one inside the hole, where the detector cannot
     // see (on a cap it is moved to the rim): the fit does not start from it
@@ -137,36 +133,59 @@ pub fn fit_scan(
         };
         fitter.fit(&input, opts)
     };
+    let mut extra_warnings = Vec::new();
     let (pred, seg, fitted, detector_seconds) = if holed {
         // Holes mislead the detector, and capping them misleads it the other way (on 30
         // synthetic bodies with 6-camera holes the pelvis landmarks came out 5–14 mm too
         // high on the open scan and 10–20 mm too low on the capped one, and with the crotch
         // hidden the surface fit does not correct them): the fit starts from the midpoint of
-        // the two, the capped scan's detection giving the frame and the extremities. A start
-        // can still leave the fit in a local minimum far from the scan, so the scan is also
-        // fitted from the open detection, and that fit is kept when the first one stays
-        // clearly further from the scan ([`RESTART_RATIO`]).
-        let (capped, seg) = phds.predict_with_segmentation_filled(mesh, true)?;
+        // the two (the landmarks the capped scan gives; those only the open scan gives are
+        // left out), and the capped scan's detection gives the frame and, below, the
+        // extremities. A start can still leave the fit in a local minimum far from the scan,
+        // so the scan is also fitted from the open detection, and that fit is kept when the
+        // first one stays clearly further from the scan ([`RESTART_RATIO`]).
+        let capped = phds.predict_with_segmentation_filled(mesh, true);
         let detector_seconds = t.elapsed().as_secs_f64();
-        let mut mid = usable(&capped);
-        for g in &mut mid {
-            if let Some(o) = open_guide.iter().find(|o| o.name == g.name) {
-                g.position = (g.position + o.position) * 0.5;
-                g.confidence = g.confidence.min(o.confidence);
+        let from_capped = capped.map(|(capped, seg)| {
+            let mut mid = usable(&capped);
+            for g in &mut mid {
+                if let Some(o) = open_guide.iter().find(|o| o.name == g.name) {
+                    g.position = (g.position + o.position) * 0.5;
+                    g.confidence = g.confidence.min(o.confidence);
+                }
             }
-        }
-        match (fit_from(&mid, &seg), fit_from(&open_guide, &open_seg)) {
-            (Ok(a), Ok(b)) if fit_distance(&a) > RESTART_RATIO * fit_distance(&b) => {
-                log::info!(
-                    "fit: the fit from the open scan's detection is closer to the scan ({:.2} vs {:.2} mm): kept",
-                    fit_distance(&b),
-                    fit_distance(&a)
-                );
+            let fitted = fit_from(&mid, &seg);
+            (capped, seg, fitted)
+        });
+        let from_open = fit_from(&open_guide, &open_seg);
+        match (from_capped, from_open) {
+            (Ok((capped, seg, Ok(a))), Ok(b)) => {
+                if fit_distance(&a) > RESTART_RATIO * fit_distance(&b) {
+                    log::info!(
+                        "fit: the fit from the open scan's detection is closer to the scan ({:.2} vs {:.2} mm): kept",
+                        fit_distance(&b),
+                        fit_distance(&a)
+                    );
+                    (open, open_seg, b, detector_seconds)
+                } else {
+                    extra_warnings = open.warnings.clone();
+                    (capped, seg, a, detector_seconds)
+                }
+            }
+            (Ok((capped, seg, Ok(a))), Err(e)) => {
+                log::info!("fit: the fit from the open scan's detection failed: {e}");
+                extra_warnings = open.warnings.clone();
+                (capped, seg, a, detector_seconds)
+            }
+            (Ok((_, _, Err(e))), Ok(b)) => {
+                log::info!("fit: the fit from the hole-capped start failed: {e}");
                 (open, open_seg, b, detector_seconds)
             }
-            (Ok(a), _) => (capped, seg, a, detector_seconds),
-            (Err(_), Ok(b)) => (open, open_seg, b, detector_seconds),
-            (Err(e), Err(_)) => return Err(e),
+            (Err(e), Ok(b)) => {
+                log::info!("fit: the detector on the hole-capped scan failed: {e}");
+                (open, open_seg, b, detector_seconds)
+            }
+            (_, Err(e)) => return Err(e),
         }
     } else {
         let detector_seconds = t.elapsed().as_secs_f64();
@@ -174,6 +193,11 @@ pub fn fit_scan(
         (open, open_seg, fitted, detector_seconds)
     };
     let mut warnings = pred.warnings.clone();
+    for w in extra_warnings {
+        if !warnings.contains(&w) {
+            warnings.push(w);
+        }
+    }
     if fitted.residuals.body_uncovered > 0.2 {
         warnings.push(format!(
             "{:.0}% of the fitted body is more than 30 mm from the scan (holes or missing parts): landmarks there are the model's guess",

@@ -46,7 +46,8 @@ impl PrepareOptions {
             && self.fill_holes == need.fill_holes
     }
 
-    /// The options that serve both `self` and `other` when they share a working resolution.
+    /// The options that serve both `self` and `other` when they share a working resolution
+    /// and the hole filling.
     pub fn union(&self, other: &PrepareOptions) -> Option<PrepareOptions> {
         (self.working_vertices == other.working_vertices && self.fill_holes == other.fill_holes)
             .then(|| PrepareOptions {

@@ -29,6 +29,10 @@ pub struct WorkingMesh {
 /// Jacobi iterations of the caps' fairing ([`WorkingMesh::with_fill`]).
 const FILL_FAIRING: usize = 50;
 
+/// Largest area of all caps together, as a share of the open mesh's area, that
+/// [`WorkingMesh::with_fill`] adds (6-camera synthetic scans lose 9–14% of their area).
+pub const MAX_CAP_SHARE: f64 = 0.3;
+
 impl WorkingMesh {
     /// Repair `input` (merge duplicates, move spike vertices back, drop degenerate faces,
     /// components under 1% of the area and far debris, orient outwards; the outliers are
@@ -44,7 +48,8 @@ impl WorkingMesh {
     }
 
     /// [`WorkingMesh::new`], and with `fill` every hole of the repaired mesh capped and faired
-    /// ([`bodymark_mesh::holes::fill_holes_fair`]) before the resampling: scanner holes cut
+    /// ([`bodymark_mesh::holes::fill_holes_fair`]) before the resampling, unless the caps
+    /// together would exceed [`MAX_CAP_SHARE`] of its area: scanner holes cut
     /// the heat flow and the geodesics the descriptors read (on 20 synthetic bodies with
     /// 6-camera holes the `phds` landmarks went from 18.5 to 14.0 mm mean error, though a cap
     /// over a hole that spans a limb and the torso webs them: elbows 10 → 24 mm). The caps'
@@ -89,13 +94,18 @@ impl WorkingMesh {
                 repaired.face_count()
             )));
         }
-        let mut repaired = repaired;
-        let filled = if fill {
-            bodymark_mesh::holes::fill_holes_fair(&mut repaired, FILL_FAIRING)
-                .filled
-                .holes
+        let (repaired, filled) = if fill {
+            // caps that would make up much of the body (a front-only scan, a missing back) are
+            // a guess, not a repair: then the mesh stays open
+            let mut capped = repaired.clone();
+            let f = bodymark_mesh::holes::fill_holes_fair(&mut capped, FILL_FAIRING);
+            if f.area <= MAX_CAP_SHARE * repaired.area() {
+                (capped, f.filled.holes)
+            } else {
+                (repaired, 0)
+            }
         } else {
-            0
+            (repaired, 0)
         };
         let base = if repaired.vertex_count() < target {
             subdivide_to(&repaired, target)
@@ -277,6 +287,17 @@ mod tests {
             .map(|p| (p.length() - 1.0).abs())
             .fold(0.0, f64::max);
         assert!(worst < 0.05, "{worst}");
+        // half a sphere: a cap as large as the rest is a guess, and the mesh stays open
+        let half: Vec<[u32; 3]> = s
+            .faces
+            .iter()
+            .copied()
+            .filter(|f| f.iter().all(|&v| s.positions[v as usize].z > -0.05))
+            .collect();
+        let half = Mesh::new(s.positions.clone(), half).unwrap();
+        let w = WorkingMesh::with_fill(&half, 1000, true).unwrap();
+        assert_eq!(w.filled_holes, 0);
+        assert_eq!(bodymark_mesh::holes::boundary_loops(&w.mesh).len(), 1);
     }
 
     #[test]
