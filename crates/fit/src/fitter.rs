@@ -493,13 +493,14 @@ impl<'m> Fitter<'m> {
             terms
         };
         for k in 0..=SETTLE_ROUNDS {
+            // the terms where the linear model puts the body (those the rounds minimised; built
+            // at the exact body instead, the trimming would drop the pairs it moved away from)
             let exact_lin = fm.linearize(&st.shape)?;
+            let linear_posed = fm.pose(&lin, &st);
+            let terms = terms_of(&linear_posed);
+            let linear = self.evaluate(&lin, &st, &linear_posed, &terms, false).cost;
             let posed = fm.pose(&exact_lin, &st);
-            let terms = terms_of(&posed);
             let exact = self.evaluate(&exact_lin, &st, &posed, &terms, false).cost;
-            let linear = self
-                .evaluate(&lin, &st, &fm.pose(&lin, &st), &terms, false)
-                .cost;
             lin = exact_lin;
             if k == SETTLE_ROUNDS || exact <= linear * SETTLE_TOLERANCE {
                 break;
