@@ -53,8 +53,10 @@ pub const MACRO: [&str; 8] = [
     "firmness",
 ];
 
-/// The race mix, fitted after [`MACRO`] (anny normalises the three weights to sum 1, so one
-/// direction of the three is free and held by the shape prior; 0.5 each is one third each).
+/// The race mix, which the fit holds at one third each. Fitting it (after [`MACRO`], prior 0.5
+/// ± 0.5) helped the synthetic sets (which draw it) but fitted the example body and SHREC'07
+/// worse (example body 1.8 → 2.1 mm scan to body; SHREC'07 mean 0.0206 → 0.0220), so it is
+/// not in the shape vector; [`FitModel::phenotype`] still reads the names if a caller adds them.
 pub const RACE: [&str; 3] = ["african", "asian", "caucasian"];
 
 /// Shape-vector step of the finite differences that linearise the blend shapes.
@@ -75,7 +77,7 @@ pub const COL_BONES: usize = 4;
 pub struct FitModel<'m> {
     /// The body model.
     pub model: &'m BodyModel,
-    /// Names of the shape parameters: [`MACRO`], [`RACE`], then the model's local changes.
+    /// Names of the shape parameters: [`MACRO`], then the model's local changes.
     pub shape_names: Vec<String>,
     /// Lower bounds of the shape parameters.
     pub shape_lo: Vec<f64>,
@@ -192,13 +194,6 @@ impl<'m> FitModel<'m> {
         let mut shape_hi = vec![1.0; 8];
         let mut shape_mean = vec![0.5, 0.6, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5];
         let mut shape_sd = vec![1.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5];
-        for n in RACE {
-            shape_names.push(n.to_string());
-            shape_lo.push(0.0);
-            shape_hi.push(1.0);
-            shape_mean.push(0.5);
-            shape_sd.push(0.5);
-        }
         for n in model.local_change_names() {
             shape_names.push(n.to_string());
             shape_lo.push(-1.0);
@@ -254,7 +249,7 @@ impl<'m> FitModel<'m> {
         }
     }
 
-    /// The phenotype of a shape vector ([`MACRO`], [`RACE`], then the local changes).
+    /// The phenotype of a shape vector (race one third each unless [`RACE`] names are in it).
     pub fn phenotype(&self, s: &[f64]) -> Phenotype {
         let mut p = Phenotype::default();
         for (k, name) in self.shape_names.iter().enumerate() {
