@@ -197,11 +197,9 @@ def test_measure_equals_the_cli(cli, body, tmp_path):
 
 
 def test_fit_agrees_with_the_cli(cli, body, tmp_path):
-    """The fit is the CLI's to within a millimetre, not to 1e-9: the segmenter's refined body
-    frame comes out of the `bodymark` binary and out of this extension (or any other binary
-    linking bodymark-segment) one unit in the last place apart (1e-17; the unrefined frame
-    is identical; not the thread count, not heap placement), and the iterative non-linear fit
-    carries that to 0.1-0.3 mm. Within one process the fit is exact."""
+    """The fit is the CLI's exactly. The two binaries once read the embedded models' numbers 1 ulp
+    apart (serde_json's float_roundtrip was in the CLI's dependency graph only), and the
+    iterative fit carried that to millimetres; the feature is now the workspace's."""
     out = tmp_path / "fitted.off"
     params = tmp_path / "fit.json"
     run(cli, "fit", str(body), "-o", str(out), "--params", str(params), "--no-offsets", "-q")
@@ -210,10 +208,10 @@ def test_fit_agrees_with_the_cli(cli, body, tmp_path):
     rv, rf = read_off(out)
     want = json.loads(params.read_text())
     assert bv.shape == (13348, 3) and (bf == rf).all()
-    assert np.abs(bv - rv).max() < 1e-3
+    assert np.abs(bv - rv).max() < 1e-12
     assert set(got) == set(want) and got["units"] == want["units"] == "m"
     for k in ("scan_to_body_median_mm", "body_to_scan_mean_mm"):
-        assert abs(got["residuals"][k] - want["residuals"][k]) < 0.1
+        assert abs(got["residuals"][k] - want["residuals"][k]) < 1e-9
     assert got["residuals"]["scan_to_body_median_mm"] < 5
     again, _, _ = bodymark.fit(v, f, offsets=False, name=body.name)
     assert np.array_equal(again, bv)
@@ -221,7 +219,7 @@ def test_fit_agrees_with_the_cli(cli, body, tmp_path):
 
 def test_measure_combined_agrees_with_the_cli(cli, body, tmp_path):
     """`on="combined"`: the scan with the fitted body's landmarks and parts. The fit inside is
-    the CLI's to within a millimetre (see test_fit_agrees_with_the_cli), so are the tapes."""
+    the CLI's exactly (see test_fit_agrees_with_the_cli), so are the tapes."""
     out = tmp_path / "c.measurements.json"
     run(cli, "measure", str(body), "--on", "combined", "-o", str(out), "--units", "m", "-q")
     want = json.loads(out.read_text())
@@ -232,12 +230,12 @@ def test_measure_combined_agrees_with_the_cli(cli, body, tmp_path):
     b = {m["name"]: m["value"] for m in want["measurements"]}
     assert set(a) == set(b)
     for n in ("stature", "hip_girth", "waist_girth", "thigh_girth_l"):
-        assert abs(a[n] - b[n]) < 2.0, (n, a[n], b[n])
+        assert abs(a[n] - b[n]) < 1e-9, (n, a[n], b[n])
     assert abs(got["deformed_cylinders"]["volume_l"] - a["body_volume"]) < 0.05 * a["body_volume"]
     with pytest.raises(ValueError, match="combined"):
         bodymark.measure(v, f, units="m", on="both")
     # the noise filter ran in both, and found the same spread of the scan against its fit
-    assert abs(got["denoised"]["detail_rms_mm"] - want["denoised"]["detail_rms_mm"]) < 0.05
+    assert abs(got["denoised"]["detail_rms_mm"] - want["denoised"]["detail_rms_mm"]) < 1e-9
     assert 0.0 <= got["denoised"]["detail_kept"] <= 1.0
     with pytest.raises(ValueError, match="keep_noise"):
         bodymark.measure(v, f, units="m", on="scan", keep_noise=True)
