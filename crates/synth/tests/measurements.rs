@@ -29,7 +29,11 @@ fn measure_truly(b: &SynthSample) -> bodymark_measure::Sheet {
             landmarks: &lms,
             support: None,
         },
-        &MeasureOptions::default(),
+        // as the truth is taken: on the mesh's own faces (the template is the true surface)
+        &MeasureOptions {
+            smooth_tapes: false,
+            ..Default::default()
+        },
     )
     .unwrap()
 }
