@@ -109,10 +109,6 @@ pub struct MeasureOptions {
     /// Also build the deformed cylinder model's volume ([`Sheet::cylinder_model`]) when the
     /// body volume is asked for (off for ground truth, which does not keep it).
     pub cylinders: bool,
-    /// Lay tapes on the smooth surface the mesh samples (arcs from the vertex normals between
-    /// neighbouring section points, [`girth_joined`]) rather than on its chords. Off for
-    /// ground truth, whose mesh is the true surface itself rather than a sampling of one.
-    pub smooth_tapes: bool,
 }
 
 impl Default for MeasureOptions {
@@ -121,7 +117,6 @@ impl Default for MeasureOptions {
             fill_iterations: 200,
             only: None,
             cylinders: true,
-            smooth_tapes: true,
         }
     }
 }
@@ -209,76 +204,12 @@ pub fn girth(
         anchor,
         radius,
         (faces.len(), 0.0),
-        None,
     )
-}
-
-/// [`girth`] laid on the smooth surface the mesh samples rather than on its chords: each
-/// section point lifted by Phong tessellation from the unit vertex `normals`, and the hull
-/// edges between neighbouring points measured as arcs (see [`girth_joined`]).
-pub fn girth_on_surface(
-    positions: &[DVec3],
-    faces: &[[u32; 3]],
-    normals: &[DVec3],
-    keep: impl Fn(usize) -> bool,
-    plane: &Plane,
-    anchor: DVec3,
-    radius: f64,
-) -> Option<Tape> {
-    girth_joined(
-        positions,
-        faces,
-        keep,
-        plane,
-        anchor,
-        radius,
-        (faces.len(), 0.0),
-        (normals.len() == positions.len()).then_some(normals),
-    )
-}
-
-/// Largest turn of the surface normal between two neighbouring section points that
-/// [`arc_between`] still reads as curvature (a sharper turn is a crease: the chord stays).
-const MAX_ARC_TURN: f64 = std::f64::consts::FRAC_PI_3;
-
-/// A point `p` at `t` along a mesh edge from `(va, na)` to `(vb, nb)` (positions, unit
-/// vertex normals) lifted onto the smooth surface the edge's chord cuts under: Phong
-/// tessellation (Boubekeur & Alexa 2008, eq. 3) with shape factor 1/2, which puts the
-/// midpoint of a circle's chord on the circle to second order (1 keeps twice the sag).
-fn phong_lift(p: DVec3, t: f64, (va, na): (DVec3, DVec3), (vb, nb): (DVec3, DVec3)) -> DVec3 {
-    let onto = |v: DVec3, n: DVec3| p - n * (p - v).dot(n);
-    let full = onto(va, na) * (1.0 - t) + onto(vb, nb) * t;
-    (p + full) / 2.0
-}
-
-/// Length of the circular arc between two neighbouring section points whose surface normals,
-/// in the section's plane, turn by θ: `c · (θ/2) / sin(θ/2)` for the chord `c` (the arc of
-/// a circle through both points, perpendicular to both normals). The chord itself when a
-/// normal is missing or the turn exceeds [`MAX_ARC_TURN`].
-fn arc_between(chord: f64, na: DVec3, nb: DVec3, plane: &Plane) -> f64 {
-    let flat = |n: DVec3| (n - plane.normal * n.dot(plane.normal)).try_normalize();
-    let (Some(a), Some(b)) = (flat(na), flat(nb)) else {
-        return chord;
-    };
-    // the normals' orientation does not matter, only the angle between their lines
-    let turn = a.dot(b).abs().min(1.0).acos();
-    if !(1e-9..=MAX_ARC_TURN).contains(&turn) {
-        return chord;
-    }
-    chord * (turn / 2.0) / (turn / 2.0).sin()
 }
 
 /// [`girth`], where the faces from `support.0` on are a support's: a hull edge between a
 /// piece of the scan and a piece of the support no longer than `support.1` follows the
 /// surface (the seam between them).
-///
-/// With `normals` (unit vertex normals), every section point is first lifted onto the smooth
-/// surface ([`phong_lift`]), and a hull edge between two neighbouring points of one piece is
-/// measured as the arc [`arc_between`] their interpolated normals make: the tape lies on the
-/// smooth surface the mesh samples, not on its chords, which cut inside it wherever it is
-/// convex (on 12,000-vertex synthetic scans with their true landmarks, limb girths' bias
-/// −1.1 to −2.3 mm became −0.2 to −1.2 mm).
-#[allow(clippy::too_many_arguments)]
 fn girth_joined(
     positions: &[DVec3],
     faces: &[[u32; 3]],
@@ -287,7 +218,6 @@ fn girth_joined(
     anchor: DVec3,
     radius: f64,
     (split, join): (usize, f64),
-    normals: Option<&[DVec3]>,
 ) -> Option<Tape> {
     // (piece, from the support)
     let mut pieces: Vec<(Piece, bool)> =
@@ -314,8 +244,6 @@ fn girth_joined(
     let mut pts3 = Vec::new();
     // (piece, arc length from the piece's start) of every point, and each piece's length
     let mut owner: Vec<(usize, f64)> = Vec::new();
-    // (piece, index in it) of every point
-    let mut slot: Vec<(usize, usize)> = Vec::new();
     let mut piece_len = Vec::new();
     for (k, pc) in near.iter().enumerate() {
         let mut arc = 0.0;
@@ -325,49 +253,15 @@ fn girth_joined(
             }
             pts3.push(*p);
             owner.push((k, arc));
-            slot.push((k, i));
         }
         piece_len.push(pc.length());
-    }
-    if let Some(nv) = normals {
-        for (i, p) in pts3.iter_mut().enumerate() {
-            let (k, j) = slot[i];
-            let (a, b, t) = near[k].edges[j];
-            let lifted = phong_lift(
-                *p,
-                t,
-                (positions[a as usize], nv[a as usize]),
-                (positions[b as usize], nv[b as usize]),
-            );
-            // back into the plane: the tape stays in its section
-            *p = lifted - plane.normal * plane.distance(lifted);
-        }
     }
     let pts2 = hull::to_plane(&pts3, u, v);
     let h = hull::convex_hull(&pts2);
     if h.len() < 3 {
         return None;
     }
-    let mut length = hull::perimeter(&pts2, &h);
-    if let Some(nv) = normals {
-        let normal_at = |i: usize| {
-            let (k, j) = slot[i];
-            let (a, b, t) = near[k].edges[j];
-            nv[a as usize] * (1.0 - t) + nv[b as usize] * t
-        };
-        for k in 0..h.len() {
-            let (a, b) = (h[k], h[(k + 1) % h.len()]);
-            let ((pa, ia), (pb, ib)) = (slot[a], slot[b]);
-            let last = near[pa].points.len() - 1;
-            let neighbours = pa == pb
-                && (ia.abs_diff(ib) == 1
-                    || (near[pa].closed && ia.min(ib) == 0 && ia.max(ib) == last));
-            if neighbours {
-                let chord = (pts3[a] - pts3[b]).length();
-                length += arc_between(chord, normal_at(a), normal_at(b), plane) - chord;
-            }
-        }
-    }
+    let length = hull::perimeter(&pts2, &h);
     // A hull edge follows the surface when its ends are on one piece and the piece between
     // them is hardly longer than the edge; otherwise the tape spans a gap there.
     let mut bridged = 0.0;
@@ -425,39 +319,6 @@ struct Body<'a> {
     /// Per parts14 label: (centroid, unit principal axis) of its vertices.
     part_axis: Vec<Option<(DVec3, DVec3)>>,
     part_centroid: Vec<Option<DVec3>>,
-    /// Unit vertex normals of `q` (area-weighted) when tapes follow the smooth surface.
-    normals: Option<Vec<DVec3>>,
-}
-
-/// Passes of neighbour averaging over the vertex normals the smooth tapes read: a scanner's
-/// noise tilts single-vertex normals by degrees, and the hull would pick the points it lifts
-/// outwards.
-const NORMAL_SMOOTHING: usize = 2;
-
-/// Area-weighted unit vertex normals of `faces` over `positions`, then [`NORMAL_SMOOTHING`]
-/// passes of averaging with the neighbours across every face (zero where they cancel).
-fn vertex_normals(positions: &[DVec3], faces: &[[u32; 3]]) -> Vec<DVec3> {
-    let mut n = vec![DVec3::ZERO; positions.len()];
-    for tri in faces {
-        let [a, b, c] = tri.map(|v| positions[v as usize]);
-        let w = (b - a).cross(c - a);
-        for &v in tri {
-            n[v as usize] += w;
-        }
-    }
-    n.iter_mut().for_each(|x| *x = x.normalize_or_zero());
-    for _ in 0..NORMAL_SMOOTHING {
-        let mut m = n.clone();
-        for tri in faces {
-            let sum: DVec3 = tri.iter().map(|&v| n[v as usize]).sum();
-            for &v in tri {
-                m[v as usize] += sum - n[v as usize];
-            }
-        }
-        m.iter_mut().for_each(|x| *x = x.normalize_or_zero());
-        n = m;
-    }
-    n
 }
 
 impl<'a> Body<'a> {
@@ -595,9 +456,7 @@ impl<'a> Body<'a> {
             fill.filled.first_face,
         );
         tape_face.resize(faces.len(), true);
-        let normals = opts.smooth_tapes.then(|| vertex_normals(&q, &faces));
         Ok(Body {
-            normals,
             input,
             tape_face,
             q,
@@ -647,7 +506,6 @@ impl<'a> Body<'a> {
             anchor,
             radius,
             (self.closed_faces, self.join),
-            self.normals.as_deref(),
         )
     }
 
@@ -1717,33 +1575,6 @@ mod tests {
             corners: Vec::new(),
             bridged,
         }
-    }
-
-    #[test]
-    fn arcs_and_lifts_are_a_circle_s_own() {
-        // two points 40° apart on a circle of radius 50 in the x-y plane, radial normals
-        let plane = Plane::new(DVec3::ZERO, DVec3::Z).unwrap();
-        let (r, phi) = (50.0, 40f64.to_radians());
-        let at = |a: f64| DVec3::new(a.cos(), a.sin(), 0.0);
-        let (pa, pb) = (at(0.0) * r, at(phi) * r);
-        let chord = (pa - pb).length();
-        let arc = arc_between(chord, at(0.0), -at(phi), &plane);
-        assert!((arc - r * phi).abs() < 1e-9, "{arc} vs {}", r * phi);
-        // a normal along the plane's own normal, or a crease, leaves the chord
-        assert_eq!(arc_between(chord, DVec3::Z, at(phi), &plane), chord);
-        assert_eq!(arc_between(chord, at(0.0), at(1.5), &plane), chord);
-        // the chord's midpoint lifted: of the sag r(1 − cos φ/2) = 3.02 at least 90% is taken
-        // up (the rest is of fourth order in φ), and nothing overshoots the circle
-        let mid = phong_lift((pa + pb) / 2.0, 0.5, (pa, at(0.0)), (pb, at(phi)));
-        let sag = r * (1.0 - (phi / 2.0).cos());
-        let rest = r - mid.length();
-        assert!(
-            sag > 3.0 && (0.0..0.1 * sag).contains(&rest),
-            "{}",
-            mid.length()
-        );
-        // at a vertex nothing moves
-        assert!((phong_lift(pa, 0.0, (pa, at(0.0)), (pb, at(phi))) - pa).length() < 1e-12);
     }
 
     #[test]

@@ -48,8 +48,6 @@ impl Plane {
 pub struct Piece {
     /// The crossing points in order along the piece.
     pub points: Vec<DVec3>,
-    /// The mesh edge `(a, b, t)` each point lies on: `points[i] = p_a + t (p_b − p_a)`.
-    pub edges: Vec<(u32, u32, f64)>,
     /// Whether the last point joins the first (a closed loop).
     pub closed: bool,
 }
@@ -76,7 +74,6 @@ pub fn section(
     // crossing id by mesh edge, its point, and the crossings joined to it
     let mut id: HashMap<(u32, u32), u32> = HashMap::new();
     let mut points: Vec<DVec3> = Vec::new();
-    let mut on_edge: Vec<(u32, u32, f64)> = Vec::new();
     let mut links: Vec<[u32; 2]> = Vec::new();
     let mut degree: Vec<u8> = Vec::new();
     let side = |v: u32| plane.distance(positions[v as usize]);
@@ -102,7 +99,6 @@ pub fn section(
                 let (pa, pb) = (positions[va as usize], positions[vb as usize]);
                 let t = d[a] / (d[a] - d[b]);
                 points.push(pa + (pb - pa) * t);
-                on_edge.push((va, vb, t));
                 links.push([u32::MAX; 2]);
                 degree.push(0);
                 (points.len() - 1) as u32
@@ -126,8 +122,8 @@ pub fn section(
     let n = points.len();
     let mut used = vec![false; n];
     let mut pieces = Vec::new();
-    let walk = |start: u32, used: &mut Vec<bool>| -> (Vec<u32>, bool) {
-        let mut out = vec![start];
+    let walk = |start: u32, used: &mut Vec<bool>| -> (Vec<DVec3>, bool) {
+        let mut out = vec![points[start as usize]];
         used[start as usize] = true;
         let mut prev = u32::MAX;
         let mut cur = start;
@@ -138,7 +134,7 @@ pub fn section(
                 .find(|&x| x != u32::MAX && x != prev && !used[x as usize]);
             match next {
                 Some(x) => {
-                    out.push(x);
+                    out.push(points[x as usize]);
                     used[x as usize] = true;
                     prev = cur;
                     cur = x;
@@ -150,21 +146,22 @@ pub fn section(
             }
         }
     };
-    let piece = |ids: &[u32], closed: bool| Piece {
-        points: ids.iter().map(|&i| points[i as usize]).collect(),
-        edges: ids.iter().map(|&i| on_edge[i as usize]).collect(),
-        closed,
-    };
     for s in 0..n {
         if !used[s] && degree[s] <= 1 {
-            let (ids, _) = walk(s as u32, &mut used);
-            pieces.push(piece(&ids, false));
+            let (pts, _) = walk(s as u32, &mut used);
+            pieces.push(Piece {
+                points: pts,
+                closed: false,
+            });
         }
     }
     for s in 0..n {
         if !used[s] {
-            let (ids, closed) = walk(s as u32, &mut used);
-            pieces.push(piece(&ids, closed));
+            let (pts, closed) = walk(s as u32, &mut used);
+            pieces.push(Piece {
+                points: pts,
+                closed,
+            });
         }
     }
     pieces.sort_by(|a, b| b.length().total_cmp(&a.length()));

@@ -3,7 +3,7 @@
 //! sphere, a spheroid and a torus.
 
 use bodymark_measure::section::Plane;
-use bodymark_measure::{girth, girth_on_surface, volume};
+use bodymark_measure::{girth, volume};
 use bodymark_mesh::{shapes, DVec3, Mesh};
 use std::f64::consts::PI;
 
@@ -94,69 +94,6 @@ fn girths_of_cylinders_straight_and_tilted_are_within_half_a_millimetre() {
             .iter()
             .all(|c| (*c - anchor).dot(n).abs() < 1e-9));
     }
-}
-
-#[test]
-fn on_a_coarse_cylinder_the_smooth_tape_finds_the_circle_the_chords_cut_inside() {
-    // 16 segments around a thigh-sized cylinder: the chords' polygon is 3.6 mm short of the
-    // circle (3.8 mm of the ellipse cut at 25°); laid on the surface the vertex normals
-    // describe, the tape is not
-    let (r, seg) = (90.0, 16);
-    let m = cylinder(r, r, 600.0, seg, 30);
-    let normals = m.vertex_normals();
-    let anchor = DVec3::new(0.0, 0.0, 310.0);
-    let exact = 2.0 * PI * r;
-    for deg in [0.0f64, 25.0] {
-        let th = deg.to_radians();
-        let plane = Plane::new(anchor, DVec3::new(th.sin(), 0.0, th.cos())).unwrap();
-        let want = ellipse_perimeter(r / th.cos(), r);
-        let chords = girth(&m.positions, &m.faces, |_| true, &plane, anchor, 1e4).unwrap();
-        let smooth = girth_on_surface(
-            &m.positions,
-            &m.faces,
-            &normals,
-            |_| true,
-            &plane,
-            anchor,
-            1e4,
-        )
-        .unwrap();
-        assert!(
-            want - chords.length > 2.0,
-            "{deg}°: the chords are short: {} vs {want}",
-            chords.length
-        );
-        // within 0.6 mm, a sixth of the chords' shortfall (the tilted cut crosses the
-        // diagonals, whose lifted points carry the lift's own second-order error)
-        let (err, short) = ((smooth.length - want).abs(), want - chords.length);
-        assert!(
-            err < 0.6 && err < short / 6.0,
-            "{deg}°: smooth {} vs {want} (chords {})",
-            smooth.length,
-            chords.length
-        );
-        assert!(smooth
-            .corners
-            .iter()
-            .all(|c| plane.distance(*c).abs() < 1e-9));
-        assert!(smooth.bridged < 1e-9);
-    }
-    // a fine cylinder: the two agree, and both are the circle
-    let fine = cylinder(r, r, 600.0, 720, 30);
-    let plane = Plane::new(anchor, DVec3::Z).unwrap();
-    let n = fine.vertex_normals();
-    let a = girth(&fine.positions, &fine.faces, |_| true, &plane, anchor, 1e4).unwrap();
-    let b = girth_on_surface(
-        &fine.positions,
-        &fine.faces,
-        &n,
-        |_| true,
-        &plane,
-        anchor,
-        1e4,
-    )
-    .unwrap();
-    assert!((a.length - exact).abs() < 0.05 && (b.length - exact).abs() < 0.01);
 }
 
 #[test]

@@ -729,10 +729,8 @@ impl Generator<'_> {
             landmarks: &landmarks,
             support: None,
         };
-        // the template is the true surface itself, not a sampling of a smoother one
         let opts = bodymark_measure::MeasureOptions {
             cylinders: false,
-            smooth_tapes: false,
             ..Default::default()
         };
         match bodymark_measure::measure(&input, &opts) {

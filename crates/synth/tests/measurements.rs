@@ -29,11 +29,7 @@ fn measure_truly(b: &SynthSample) -> bodymark_measure::Sheet {
             landmarks: &lms,
             support: None,
         },
-        // as the truth is taken: on the mesh's own faces (the template is the true surface)
-        &MeasureOptions {
-            smooth_tapes: false,
-            ..Default::default()
-        },
+        &MeasureOptions::default(),
     )
     .unwrap()
 }
