@@ -48,6 +48,8 @@ enum Command {
     Segment(commands::segment::Args),
     /// Move a body into its own body frame (up, front, subject's left).
     Align(commands::align::Args),
+    /// Make the landmarks of a capture's frames consistent: no limb trading sides between frames.
+    Sequence(commands::sequence::Args),
     /// Make synthetic bodies with exact landmarks and parts.
     Synth(commands::synth::Args),
     /// Draw a shaded picture of a mesh with landmarks and parts.
@@ -84,6 +86,7 @@ fn main() {
         Command::Compare(a) => commands::compare::run(a, g),
         Command::Segment(a) => commands::segment::run(a, g),
         Command::Align(a) => commands::align::run(a, g),
+        Command::Sequence(a) => commands::sequence::run(a, g),
         Command::Synth(a) => commands::synth::run(a, g),
         Command::Render(a) => commands::render::run(a, g),
         Command::Describe(a) => commands::describe::run(a, g),

@@ -19,6 +19,7 @@ pub mod phds;
 pub mod prepare;
 pub mod registry;
 pub mod scan;
+pub mod sequence;
 mod types;
 
 pub use error::{Error, Result};

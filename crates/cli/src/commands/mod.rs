@@ -20,6 +20,7 @@ pub mod measure;
 pub mod methods;
 pub mod render;
 pub mod segment;
+pub mod sequence;
 pub mod synth;
 pub mod train;
 pub mod view;
