@@ -48,8 +48,8 @@ pub struct SequenceOptions {
     /// least this much displacement, summed over the group's landmarks.
     pub swap_cost: f64,
     /// A landmark's displacement between two frames counts up to this share of the body's
-    /// size: a frame detected wholly wrong (upside down, one arm on the other) then pulls its
-    /// neighbours no more than a limb's length would (a truncated cost, robust to it).
+    /// size: a badly detected frame then pulls its neighbours no more than a limb's length
+    /// would (a truncated cost, robust to it).
     pub reach: f64,
 }
 
