@@ -67,6 +67,19 @@ fn a_frame_whose_arms_traded_sides_is_given_them_back_and_the_input_is_kept() {
                 }
             }
         }
+        if t == 9 {
+            // the arms exchanged and the true right elbow missing: its right elbow is the left
+            for l in &mut f.landmarks {
+                for (a, b) in [("elbow_l", "elbow_r"), ("wrist_l", "wrist_r")] {
+                    if l.name == a {
+                        l.name = b.into();
+                    } else if l.name == b {
+                        l.name = a.into();
+                    }
+                }
+            }
+            f.landmarks.retain(|l| l.name != "elbow_l");
+        }
         f.write(&pred.join(format!("frame{t}.landmarks.json")), false)
             .unwrap();
     }
@@ -82,7 +95,7 @@ fn a_frame_whose_arms_traded_sides_is_given_them_back_and_the_input_is_kept() {
     );
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
-        out.contains("12 frames, 1 exchanged: arms in frame7"),
+        out.contains("12 frames, 2 exchanged: arms in frame7.landmarks.json, arms in frame9"),
         "{out}"
     );
     // the input is as it was, the output has the arms back
@@ -98,6 +111,11 @@ fn a_frame_whose_arms_traded_sides_is_given_them_back_and_the_input_is_kept() {
         assert_eq!(position(&fixed, n), position(&want, n), "{n}");
     }
     assert_eq!(fixed.extra["sequence"]["exchanged"][0], "arms");
+    // the one-sided elbow changed sides with its name
+    let nine = LandmarkFile::read(&d.join("tracked/frame9.landmarks.json")).unwrap();
+    assert!(nine.get("elbow_r").is_none());
+    assert_eq!(position(&nine, "elbow_l"), position(&frame(9), "elbow_l"));
+    assert_eq!(position(&nine, "wrist_l"), position(&frame(9), "wrist_l"));
     let other = LandmarkFile::read(&d.join("tracked/frame2.landmarks.json")).unwrap();
     assert_eq!(other, {
         let mut f = frame(2);
@@ -109,13 +127,16 @@ fn a_frame_whose_arms_traded_sides_is_given_them_back_and_the_input_is_kept() {
         serde_json::from_slice(&std::fs::read(d.join("tracked/sequence.json")).unwrap()).unwrap();
     assert_eq!(s["frames"][2], "frame2.landmarks.json");
     assert_eq!(s["frames"][10], "frame10.landmarks.json");
-    assert_eq!(s["exchanged"], 1);
+    assert_eq!(s["exchanged"], 2);
     let w = &s["jumps"]["wrist_l"];
     assert!(w["max_before"].as_f64().unwrap() > 400.0);
     assert!(w["max_after"].as_f64().unwrap() < 200.0, "{w}");
-    // again: refused without --force, done with it
+    // again: refused without --force (exit 2) before anything is written, done with it
+    std::fs::remove_file(d.join("tracked/frame3.landmarks.json")).unwrap();
     let o = bodymark(&["sequence", "pred", "--out", "tracked"], d);
-    assert!(!o.status.success() && stderr(&o).contains("--force"));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--force"));
+    assert!(!d.join("tracked/frame3.landmarks.json").exists());
     std::fs::remove_file(pred.join("frame12.landmarks.json")).unwrap();
     let o = bodymark(
         &["sequence", "pred", "--out", "tracked", "--force", "-q"],
@@ -124,7 +145,10 @@ fn a_frame_whose_arms_traded_sides_is_given_them_back_and_the_input_is_kept() {
     assert!(o.status.success(), "{}", stderr(&o));
     // never into the input directory
     let o = bodymark(&["sequence", "pred", "--out", "pred"], d);
-    assert!(!o.status.success() && stderr(&o).contains("never replaced"));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("never replaced"));
+    let o = bodymark(&["sequence", "pred", "--out", "t2", "--swap-cost", "0"], d);
+    assert_eq!(o.status.code(), Some(2));
     assert_eq!(
         std::fs::read(pred.join("frame7.landmarks.json")).unwrap(),
         before
@@ -132,9 +156,10 @@ fn a_frame_whose_arms_traded_sides_is_given_them_back_and_the_input_is_kept() {
 }
 
 #[test]
-fn frames_in_other_units_are_refused_by_name() {
+fn a_frame_in_other_units_than_most_is_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
     let d: &Path = dir.path();
+    // the odd one is not the first: the units most frames have decide
     for t in 0..3 {
         let mut f = frame(t);
         if t == 2 {
@@ -144,8 +169,11 @@ fn frames_in_other_units_are_refused_by_name() {
             .unwrap();
     }
     let o = bodymark(&["sequence", ".", "--out", "out"], d);
-    assert!(!o.status.success());
+    assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
-    assert!(err.contains("f2.landmarks.json: units m"), "{err}");
+    assert!(
+        err.contains("f2.landmarks.json: units m where the other frames have mm"),
+        "{err}"
+    );
     assert!(d.join("out/f0.landmarks.json").is_file());
 }

@@ -13,6 +13,10 @@
 //! for every swap, and the states of the whole sequence are chosen together by min-sum
 //! dynamic programming over the frames (Viterbi 1967). The min-marginals (forward plus
 //! backward costs) give each decision its margin: how much dearer the other state is.
+//!
+//! The frames must stand in one capture volume (most of their up axes, head top over the
+//! feet, within 30°): the person may walk and turn, gradually. Frames scanned in different
+//! orientations are left as detected ([`SidePlan::one_volume`]).
 
 use bodymark_mesh::DVec3;
 use std::collections::BTreeMap;
@@ -81,6 +85,10 @@ pub struct SidePlan {
     pub frames: Vec<Vec<SideDecision>>,
     /// The body's size the costs are shared of (in the landmarks' units).
     pub body_size: f64,
+    /// Whether the frames stand in one capture volume (most of their up axes, head top over
+    /// the feet, within 30° of each other). When they do not, nothing is decided: every
+    /// decision keeps the frame as detected, with no margin.
+    pub one_volume: bool,
 }
 
 impl SidePlan {
@@ -95,10 +103,76 @@ fn get<'a>(frame: &'a BTreeMap<String, DVec3>, base: &str, side: char) -> Option
     frame.get(&format!("{base}_{side}"))
 }
 
-/// The mean of a frame's landmarks (`None` for an empty frame).
-fn centroid(frame: &BTreeMap<String, DVec3>) -> Option<DVec3> {
-    let n = frame.len();
-    (n > 0).then(|| frame.values().copied().sum::<DVec3>() / n as f64)
+/// The points of a frame that a left/right exchange leaves as they are: the mid-line
+/// landmarks, and the middle of every pair it has both sides of.
+fn invariant_points(frame: &BTreeMap<String, DVec3>) -> BTreeMap<String, DVec3> {
+    let mut out = BTreeMap::new();
+    for (n, p) in frame {
+        match n.rsplit_once('_') {
+            Some((base, "l")) => {
+                if let Some(r) = get(frame, base, 'r') {
+                    out.insert(base.to_string(), (*p + *r) / 2.0);
+                }
+            }
+            Some((_, "r")) => {}
+            _ => {
+                out.insert(n.clone(), *p);
+            }
+        }
+    }
+    out
+}
+
+/// Each frame's centre: the mean of the invariant points ([`invariant_points`]) that every
+/// frame has, so that a landmark missing from one frame does not move its centre; the mean of
+/// all its landmarks when the frames share none (`None` for an empty frame).
+fn centres(frames: &[BTreeMap<String, DVec3>]) -> Vec<Option<DVec3>> {
+    let inv: Vec<BTreeMap<String, DVec3>> = frames.iter().map(invariant_points).collect();
+    let common: Vec<&String> = match inv.first() {
+        Some(f) => f
+            .keys()
+            .filter(|k| inv.iter().all(|g| g.contains_key(*k)))
+            .collect(),
+        None => Vec::new(),
+    };
+    frames
+        .iter()
+        .zip(&inv)
+        .map(|(f, g)| {
+            let pts: Vec<DVec3> = if common.is_empty() {
+                f.values().copied().collect()
+            } else {
+                common.iter().map(|k| g[*k]).collect()
+            };
+            (!pts.is_empty()).then(|| pts.iter().copied().sum::<DVec3>() / pts.len() as f64)
+        })
+        .collect()
+}
+
+/// Frames stand in one capture volume when at least [`ONE_VOLUME_SHARE`] of their own up
+/// axes lie within 30° of their mean.
+const ONE_VOLUME_COS: f64 = 0.866;
+/// See [`ONE_VOLUME_COS`].
+const ONE_VOLUME_SHARE: f64 = 0.7;
+
+/// The body's up in a frame, from what a left/right exchange leaves as it is: from the middle
+/// of the ankles (or heels) to the head top. `None` when the frame lacks them.
+fn own_up(frame: &BTreeMap<String, DVec3>) -> Option<DVec3> {
+    let mid = |b: &str| Some((*get(frame, b, 'l')? + *get(frame, b, 'r')?) / 2.0);
+    let feet = mid("ankle").or_else(|| mid("heel"))?;
+    (*frame.get("head_top")? - feet).try_normalize()
+}
+
+/// Whether the frames stand in one capture volume ([`ONE_VOLUME_COS`]); `true` when fewer
+/// than two frames show their up.
+fn one_volume(frames: &[BTreeMap<String, DVec3>]) -> bool {
+    let ups: Vec<DVec3> = frames.iter().filter_map(own_up).collect();
+    if ups.len() < 2 {
+        return true;
+    }
+    let mean = ups.iter().copied().sum::<DVec3>().normalize_or_zero();
+    let agree = ups.iter().filter(|u| u.dot(mean) >= ONE_VOLUME_COS).count();
+    agree as f64 >= ONE_VOLUME_SHARE * ups.len() as f64
 }
 
 /// The largest distance between two landmarks of a frame.
@@ -116,7 +190,10 @@ fn extent(frame: &BTreeMap<String, DVec3>) -> f64 {
 /// Decide, for every frame and group, whether its left and right landmarks are exchanged, so
 /// that the sequence's labels follow each limb from frame to frame (module docs). `frames`
 /// are in capture order, each a map from catalog name to position; positions that are not
-/// finite are ignored.
+/// finite are ignored. Only pairs with both sides in a frame count (a landmark without its
+/// other side was measured to mislead: the detector drops the unsure ones); a frame with no
+/// complete pair of a group is left out of that group's chain, which links the frames on
+/// either side of it, and keeps its labels.
 pub fn consistent_sides(frames: &[BTreeMap<String, DVec3>], opts: &SequenceOptions) -> SidePlan {
     let frames: Vec<BTreeMap<String, DVec3>> = frames
         .iter()
@@ -130,12 +207,16 @@ pub fn consistent_sides(frames: &[BTreeMap<String, DVec3>], opts: &SequenceOptio
     let mut sizes: Vec<f64> = frames.iter().map(extent).filter(|&s| s > 0.0).collect();
     sizes.sort_by(f64::total_cmp);
     let body_size = sizes.get(sizes.len() / 2).copied().unwrap_or(1.0);
-    let centres: Vec<Option<DVec3>> = frames.iter().map(centroid).collect();
     let n = frames.len();
+    let centres = centres(&frames);
+    // frames scanned in different orientations have no continuity to follow in the
+    // capture's axes, and their own axes come from the very landmarks in doubt: left as they are
+    let one_volume = one_volume(&frames);
     let mut plan: Vec<Vec<SideDecision>> = vec![Vec::new(); n];
     for (group, bases) in GROUPS {
-        // the pairs of the group a frame has, relative to the frame's centroid
-        let pairs: Vec<Vec<(usize, DVec3, DVec3)>> = (0..n)
+        // the group's complete pairs a frame has, about the frame's centre
+        type Sides = (usize, Option<DVec3>, Option<DVec3>);
+        let pairs: Vec<Vec<Sides>> = (0..n)
             .map(|t| {
                 let Some(c) = centres[t] else {
                     return Vec::new();
@@ -144,21 +225,29 @@ pub fn consistent_sides(frames: &[BTreeMap<String, DVec3>], opts: &SequenceOptio
                     .iter()
                     .enumerate()
                     .filter_map(|(k, b)| {
-                        let (l, r) = (get(&frames[t], b, 'l')?, get(&frames[t], b, 'r')?);
-                        Some((k, *l - c, *r - c))
+                        let at = |side| get(&frames[t], b, side).map(|p| *p - c);
+                        let (l, r) = (at('l'), at('r'));
+                        // a landmark without its other side is no evidence: the detector
+                        // drops the unsure ones, and what is left of a pair misleads
+                        (l.is_some() && r.is_some()).then_some((k, l, r))
                     })
                     .collect()
             })
             .collect();
-        // displacement from frame s (state a) to frame t (state b), per pair they share
+        // displacement from frame s (state a) to frame t (state b) of every landmark both
+        // frames label the same way
+        let far = opts.reach * body_size;
         let step = |s: usize, a: bool, t: usize, b: bool| -> f64 {
             let mut cost = 0.0;
             for &(k, l0, r0) in &pairs[s] {
                 if let Some(&(_, l1, r1)) = pairs[t].iter().find(|x| x.0 == k) {
                     let (l0, r0) = if a { (r0, l0) } else { (l0, r0) };
                     let (l1, r1) = if b { (r1, l1) } else { (l1, r1) };
-                    let far = opts.reach * body_size;
-                    cost += (l1 - l0).length().min(far) + (r1 - r0).length().min(far);
+                    for (p, q) in [(l0, l1), (r0, r1)] {
+                        if let (Some(p), Some(q)) = (p, q) {
+                            cost += (q - p).length().min(far);
+                        }
+                    }
                 }
             }
             cost / body_size
@@ -171,7 +260,9 @@ pub fn consistent_sides(frames: &[BTreeMap<String, DVec3>], opts: &SequenceOptio
             }
         };
         // frames with the group, in order: the chain links each to the previous one
-        let chain: Vec<usize> = (0..n).filter(|&t| !pairs[t].is_empty()).collect();
+        let chain: Vec<usize> = (0..n)
+            .filter(|&t| one_volume && !pairs[t].is_empty())
+            .collect();
         let m = chain.len();
         let mut fwd = vec![[0.0f64; 2]; m];
         let mut back = vec![[false; 2]; m];
@@ -234,11 +325,13 @@ pub fn consistent_sides(frames: &[BTreeMap<String, DVec3>], opts: &SequenceOptio
     SidePlan {
         frames: plan,
         body_size,
+        one_volume,
     }
 }
 
 /// The catalog name of `name`'s landmark on the other side, when `name` belongs to a group
-/// that `swap_groups` exchanges.
+/// that `swap_groups` exchanges. A caller applying a plan takes the other side's record for
+/// `name`, or, when the frame has no other side, gives `name`'s record the other side's name.
 pub fn swapped_name(name: &str, swap_groups: &[&str]) -> Option<String> {
     let (base, side) = name.rsplit_once('_')?;
     let other = match side {
@@ -277,19 +370,39 @@ mod tests {
         }
         f.insert("head_top".into(), at(0.0, 0.0, 1.75));
         f.insert("crotch".into(), at(0.0, 0.0, 0.8));
+        f.insert("nose_tip".into(), at(0.1, 0.0, 1.6));
+        f.insert("neck_back".into(), at(-0.05, 0.0, 1.5));
         f
     }
 
-    fn swap(f: &mut BTreeMap<String, DVec3>, group: &str) {
-        let names: Vec<String> = f.keys().cloned().collect();
+    /// `f` turned by `r` about the origin.
+    fn turned(f: &BTreeMap<String, DVec3>, r: bodymark_mesh::DMat3) -> BTreeMap<String, DVec3> {
+        f.iter().map(|(n, p)| (n.clone(), r * *p)).collect()
+    }
+
+    /// Apply a plan's exchanges to `f` (the other side's position, or the other side's name
+    /// when the frame lacks it).
+    fn apply(f: &mut BTreeMap<String, DVec3>, groups: &[&str]) {
         let old = f.clone();
-        for n in names {
-            if let Some(o) = swapped_name(&n, &[group]) {
-                if let Some(p) = old.get(&o) {
-                    f.insert(n, *p);
+        let mut out = BTreeMap::new();
+        for (n, p) in &old {
+            match swapped_name(n, groups) {
+                Some(o) if old.contains_key(&o) => {
+                    out.insert(n.clone(), old[&o]);
+                }
+                Some(o) => {
+                    out.insert(o, *p);
+                }
+                None => {
+                    out.insert(n.clone(), *p);
                 }
             }
         }
+        *f = out;
+    }
+
+    fn swap(f: &mut BTreeMap<String, DVec3>, group: &str) {
+        apply(f, &[group]);
     }
 
     #[test]
@@ -326,12 +439,7 @@ mod tests {
                 .filter(|d| d.swap)
                 .map(|d| d.group)
                 .collect();
-            let old = f.clone();
-            for (n, p) in f.iter_mut() {
-                if let Some(o) = swapped_name(n, &groups) {
-                    *p = old[&o];
-                }
-            }
+            apply(f, &groups);
             assert_eq!(*f, truth[t], "frame {t}");
         }
         // every decision is clear-cut here
@@ -359,6 +467,85 @@ mod tests {
         let plan = consistent_sides(&mirrored, &SequenceOptions::default());
         let arms: Vec<bool> = plan.frames.iter().map(|d| d[0].swap).collect();
         assert_eq!(arms, (0..12).map(|t| t == 3 || t == 8).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn frames_scanned_in_other_orientations_are_left_as_detected() {
+        use bodymark_mesh::DMat3;
+        // every frame in its own orientation: no continuity to follow, nothing is exchanged
+        let mut frames: Vec<_> = (0..16)
+            .map(|t| {
+                let r = DMat3::from_rotation_x(0.7 * t as f64)
+                    * DMat3::from_rotation_y(1.3 * t as f64)
+                    * DMat3::from_rotation_z(-0.4 * t as f64);
+                turned(&frame(t), r)
+            })
+            .collect();
+        swap(&mut frames[6], "arms");
+        let plan = consistent_sides(&frames, &SequenceOptions::default());
+        assert!(!plan.one_volume);
+        assert_eq!(plan.swaps(), 0);
+        assert!(plan.frames.iter().flatten().all(|d| d.margin.is_none()));
+        // upright ones are in one volume, even with a few frames' up read wrong
+        let mut upright: Vec<_> = (0..10).map(frame).collect();
+        upright[3].insert("head_top".into(), DVec3::new(0.0, 0.0, -1.0));
+        assert!(consistent_sides(&upright, &SequenceOptions::default()).one_volume);
+        // in one capture volume a sudden turn about between two frames reads as a mirror (a
+        // limit: the frames must follow the turn), a slow turn does not
+        let sudden: Vec<_> = (0..10)
+            .map(|t| {
+                let yaw = if t < 5 { 0.0 } else { std::f64::consts::PI };
+                turned(&frame(t), DMat3::from_rotation_z(yaw))
+            })
+            .collect();
+        assert!(consistent_sides(&sudden, &SequenceOptions::default()).swaps() > 0);
+        let slow: Vec<_> = (0..40)
+            .map(|t| turned(&frame(t), DMat3::from_rotation_z(0.08 * t as f64)))
+            .collect();
+        assert_eq!(
+            consistent_sides(&slow, &SequenceOptions::default()).swaps(),
+            0
+        );
+    }
+
+    #[test]
+    fn a_limb_with_one_side_missing_is_decided_by_its_other_pairs_and_renamed() {
+        let mut frames: Vec<_> = (0..8).map(frame).collect();
+        // frame 4: the arms are exchanged and the right wrist is missing, so its left wrist
+        // is the right one
+        swap(&mut frames[4], "arms");
+        frames[4].remove("wrist_r");
+        frames[4].remove("fingertip_r");
+        let plan = consistent_sides(&frames, &SequenceOptions::default());
+        assert!(plan.frames[4][0].swap && plan.swaps() == 1);
+        apply(&mut frames[4], &["arms"]);
+        let want = frame(4);
+        assert_eq!(frames[4]["wrist_r"], want["wrist_r"]);
+        assert!(!frames[4].contains_key("wrist_l"));
+        assert_eq!(frames[4]["elbow_l"], want["elbow_l"]);
+        // a frame with its arms on one side only is not decided for the arms
+        let mut frames: Vec<_> = (0..8).map(frame).collect();
+        swap(&mut frames[3], "arms");
+        for b in ["elbow", "wrist", "fingertip"] {
+            frames[3].remove(&format!("{b}_r"));
+        }
+        let plan = consistent_sides(&frames, &SequenceOptions::default());
+        assert!(!plan.frames[3][0].swap && plan.frames[3][0].margin.is_none());
+        assert_eq!(plan.swaps(), 0);
+    }
+
+    #[test]
+    fn the_groups_hold_every_pair_of_the_catalog_once() {
+        let mut seen = std::collections::BTreeSet::new();
+        for l in bodymark_data::catalog::LANDMARKS.iter() {
+            if let Some(base) = l.name.strip_suffix("_l") {
+                let n = GROUPS.iter().filter(|(_, b)| b.contains(&base)).count();
+                assert_eq!(n, 1, "{base}");
+                seen.insert(base);
+            }
+        }
+        let listed: usize = GROUPS.iter().map(|(_, b)| b.len()).sum();
+        assert_eq!(listed, seen.len());
     }
 
     #[test]

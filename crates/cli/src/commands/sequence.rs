@@ -19,7 +19,12 @@ use std::path::{Path, PathBuf};
 /// corrected files under the same names into --out (never into PRED_DIR), each with a
 /// `sequence` entry saying what was exchanged and how clear the decision was, and
 /// `sequence.json` with every decision and each landmark's frame-to-frame jumps before and
-/// after. Files that cannot be read are listed at the end and left out; the others go on.
+/// after (`frame` counts the frames read). Files that cannot be read, and frames in other
+/// units than most, are listed at the end and left out; the others go on. Nothing is written
+/// when an output exists, unless --force. The frames must stand in one capture volume: the
+/// person may walk and turn, but not turn about between two frames. Frames scanned in
+/// different orientations (most up axes, head top over the feet, not within 30°) are written
+/// as detected, with a warning.
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Examples:\n  \
     bodymark detect frames/ --out pred/ && bodymark sequence pred/ --out tracked/\n  \
@@ -92,8 +97,8 @@ fn jumps(frames: &[BTreeMap<String, DVec3>]) -> BTreeMap<String, Vec<f64>> {
 
 /// Run `bodymark sequence`.
 pub fn run(a: Args, g: &Global) -> anyhow::Result<()> {
-    if !(a.swap_cost.is_finite() && a.swap_cost >= 0.0) {
-        bail!("--swap-cost must be a number >= 0, not {}", a.swap_cost);
+    if !(a.swap_cost.is_finite() && a.swap_cost > 0.0) {
+        bail!("--swap-cost must be a number above 0, not {}", a.swap_cost);
     }
     if !a.input.is_dir() {
         bail!(
@@ -103,7 +108,10 @@ pub fn run(a: Args, g: &Global) -> anyhow::Result<()> {
     }
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("{}: cannot create the output directory", a.out.display()))?;
-    if std::fs::canonicalize(&a.input)? == std::fs::canonicalize(&a.out)? {
+    let canon = |p: &Path| {
+        std::fs::canonicalize(p).with_context(|| format!("{}: cannot resolve", p.display()))
+    };
+    if canon(&a.input)? == canon(&a.out)? {
         bail!(
             "{}: --out is the input directory; the frames' files are never replaced",
             a.out.display()
@@ -116,27 +124,35 @@ pub fn run(a: Args, g: &Global) -> anyhow::Result<()> {
         .filter(|n| n.ends_with(".landmarks.json") && !n.starts_with('.'))
         .collect();
     names.sort_by(|x, y| natural_cmp(x, y));
-    let mut files: Vec<(String, LandmarkFile)> = Vec::new();
+    let mut read: Vec<(String, LandmarkFile)> = Vec::new();
     let mut failed: Vec<String> = Vec::new();
     for n in &names {
-        let path = a.input.join(n);
-        match LandmarkFile::read(&path) {
-            Ok(f) => {
-                if let Some((first, f0)) = files.first() {
-                    if f0.units != f.units {
-                        failed.push(format!(
-                            "{}: units {} where {first} has {}",
-                            path.display(),
-                            f.units,
-                            f0.units
-                        ));
-                        continue;
-                    }
-                }
-                files.push((n.clone(), f));
-            }
+        match LandmarkFile::read(&a.input.join(n)) {
+            Ok(f) => read.push((n.clone(), f)),
             // the reader's message names the file
             Err(e) => failed.push(e.to_string()),
+        }
+    }
+    // the units most frames have; a frame in others is left out
+    let mut count: BTreeMap<String, usize> = BTreeMap::new();
+    for (_, f) in &read {
+        *count.entry(f.units.to_string()).or_default() += 1;
+    }
+    let units = count
+        .iter()
+        .max_by_key(|(_, c)| **c)
+        .map(|(u, _)| u.clone())
+        .unwrap_or_default();
+    let mut files: Vec<(String, LandmarkFile)> = Vec::new();
+    for (n, f) in read {
+        if f.units.to_string() == units {
+            files.push((n, f));
+        } else {
+            failed.push(format!(
+                "{}: units {} where the other frames have {units}",
+                a.input.join(&n).display(),
+                f.units
+            ));
         }
     }
     if files.is_empty() {
@@ -158,6 +174,22 @@ pub fn run(a: Args, g: &Global) -> anyhow::Result<()> {
         swap_cost: a.swap_cost,
         ..Default::default()
     };
+    // nothing is written when any output exists (without --force)
+    let report = a.out.join("sequence.json");
+    if !a.force {
+        for dest in files
+            .iter()
+            .map(|(n, _)| a.out.join(n))
+            .chain([report.clone()])
+        {
+            if dest.exists() {
+                bail!(
+                    "{}: file exists; refusing to overwrite it (pass --force to replace it)",
+                    dest.display()
+                );
+            }
+        }
+    }
     let plan = consistent_sides(&frames, &opts);
     let mut fixed_frames = Vec::with_capacity(frames.len());
     let mut decisions = Vec::new();
@@ -175,10 +207,14 @@ pub fn run(a: Args, g: &Global) -> anyhow::Result<()> {
             .collect();
         for l in &mut out.landmarks {
             if let Some(o) = swapped_name(&l.name, &groups) {
-                if let Some(src) = by_name.get(o.as_str()) {
-                    l.position = src.position;
-                    l.vertex = src.vertex;
-                    l.confidence = src.confidence;
+                match by_name.get(o.as_str()) {
+                    Some(src) => {
+                        l.position = src.position;
+                        l.vertex = src.vertex;
+                        l.confidence = src.confidence;
+                    }
+                    // the other side is missing in this frame: the record changes sides
+                    None => l.name = o,
                 }
             }
         }
@@ -227,13 +263,20 @@ pub fn run(a: Args, g: &Global) -> anyhow::Result<()> {
         "frames": files.iter().map(|(n, _)| n).collect::<Vec<_>>(),
         "swap_cost": opts.swap_cost,
         "body_size": plan.body_size,
+        "one_volume": plan.one_volume,
         "exchanged": plan.swaps(),
         "decisions": decisions,
         "jumps": jump_table,
         "failed": failed,
     });
-    let report = a.out.join("sequence.json");
     write_new(&report, &serde_json::to_string_pretty(&summary)?, a.force)?;
+    if !plan.one_volume {
+        eprintln!(
+            "warning: {}: the frames are not in one capture volume (their bodies' up axes \
+             differ by more than 30°): left and right are left as detected",
+            a.input.display()
+        );
+    }
     if !g.quiet {
         let mut said: Vec<String> = Vec::new();
         for (t, f) in plan.frames.iter().enumerate() {
