@@ -29,19 +29,8 @@ pub const GROUPS: [(&str, &[&str]); 3] = [
         &["elbow", "elbow_inner", "wrist", "knuckle", "fingertip"],
     ),
     ("legs", &["knee", "knee_inner", "ankle", "heel", "toe"]),
-    (
-        "trunk",
-        &[
-            "eye",
-            "ear",
-            "acromion",
-            "axilla",
-            "nipple",
-            "waist",
-            "iliocristale",
-            "hip",
-        ],
-    ),
+    // the pairs whose side phds decides by the mid-sagittal plane
+    ("trunk", &crate::phds::rules::TRUNK_PAIRS),
 ];
 
 /// Options of [`consistent_sides`].
