@@ -482,8 +482,8 @@ impl<'m> Fitter<'m> {
             costs.push((format!("surface round {}", round + 1), cst));
         }
         // Settle: the rounds minimise the linearised body, and the shape is not linear in
-        // its parameters (the race weights are normalised to sum 1, the macro targets' hat
-        // weights are piecewise linear), which can leave the exact body a few mm worse; while
+        // its parameters (the macro targets' hat weights are piecewise linear), which can
+        // leave the exact body a few mm worse; while
         // the same terms cost clearly more on the exact body than on the linear model, the
         // last round is repeated about the new shape.
         let (dmax, c, alm, cos) = LAST_ROUND;

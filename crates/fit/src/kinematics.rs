@@ -53,12 +53,6 @@ pub const MACRO: [&str; 8] = [
     "firmness",
 ];
 
-/// The race mix, which the fit holds at one third each. Fitting it (after [`MACRO`], prior 0.5
-/// ± 0.5) helped the synthetic sets (which draw it) but fitted the example body and SHREC'07
-/// worse (example body 1.8 → 2.1 mm scan to body; SHREC'07 mean 0.0206 → 0.0220), so it is
-/// not in the shape vector; [`FitModel::phenotype`] still reads the names if a caller adds them.
-pub const RACE: [&str; 3] = ["african", "asian", "caucasian"];
-
 /// Shape-vector step of the finite differences that linearise the blend shapes.
 const FD_STEP: f64 = 0.04;
 
@@ -249,7 +243,9 @@ impl<'m> FitModel<'m> {
         }
     }
 
-    /// The phenotype of a shape vector (race one third each unless [`RACE`] names are in it).
+    /// The phenotype of a shape vector (race one third each: fitting the race mix helped the
+    /// synthetic sets, which draw it, but fitted the example body and SHREC'07 worse, so it is
+    /// not in the shape vector).
     pub fn phenotype(&self, s: &[f64]) -> Phenotype {
         let mut p = Phenotype::default();
         for (k, name) in self.shape_names.iter().enumerate() {
@@ -263,9 +259,6 @@ impl<'m> FitModel<'m> {
                 "proportions" => p.proportions = v,
                 "cupsize" => p.cupsize = v,
                 "firmness" => p.firmness = v,
-                "african" => p.african = v,
-                "asian" => p.asian = v,
-                "caucasian" => p.caucasian = v,
                 _ => {
                     p.local.insert(name.clone(), v);
                 }

@@ -176,19 +176,12 @@ pub fn run(a: Args, g: &Global) -> anyhow::Result<()> {
     };
     // nothing is written when any output exists (without --force)
     let report = a.out.join("sequence.json");
-    if !a.force {
-        for dest in files
-            .iter()
-            .map(|(n, _)| a.out.join(n))
-            .chain([report.clone()])
-        {
-            if dest.exists() {
-                bail!(
-                    "{}: file exists; refusing to overwrite it (pass --force to replace it)",
-                    dest.display()
-                );
-            }
-        }
+    for dest in files
+        .iter()
+        .map(|(n, _)| a.out.join(n))
+        .chain([report.clone()])
+    {
+        bodymark_data::format::check_output(&dest, a.force)?;
     }
     let plan = consistent_sides(&frames, &opts);
     let mut fixed_frames = Vec::with_capacity(frames.len());
@@ -269,7 +262,7 @@ pub fn run(a: Args, g: &Global) -> anyhow::Result<()> {
         "jumps": jump_table,
         "failed": failed,
     });
-    write_new(&report, &serde_json::to_string_pretty(&summary)?, a.force)?;
+    bodymark_data::format::write_json(&report, &summary, a.force)?;
     if !plan.one_volume {
         eprintln!(
             "warning: {}: the frames are not in one capture volume (their bodies' up axes \
@@ -305,17 +298,6 @@ pub fn run(a: Args, g: &Global) -> anyhow::Result<()> {
         .into());
     }
     Ok(())
-}
-
-/// Write `text` to `path`, refusing to replace a file unless `force`.
-fn write_new(path: &Path, text: &str, force: bool) -> anyhow::Result<()> {
-    if path.exists() && !force {
-        bail!(
-            "{}: file exists; refusing to overwrite it (pass --force to replace it)",
-            path.display()
-        );
-    }
-    std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))
 }
 
 #[cfg(test)]
