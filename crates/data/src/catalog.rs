@@ -245,7 +245,7 @@ const PAIRS: [LandmarkDef; 36] = flat([
         "toe_r",
         "tip of the big toe (hallux, acropodion)",
         "Acropodion",
-        refine: "most anterior point (body front) of the foot within 1% of the body's geodesic diameter"
+        refine: "most anterior point (body front) of the foot within 1% of the body's geodesic diameter; where a hole cut the toes off the foot, the front of that piece along the foot's axis (within 4%)"
     ),
 ]);
 

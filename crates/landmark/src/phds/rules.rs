@@ -228,6 +228,13 @@ pub struct Context<'a> {
     head_centre: Option<DVec3>,
     /// A point of the body's mid-sagittal plane, when mid-line torso landmarks are known.
     torso_centre: Option<DVec3>,
+    /// Per input vertex, its connected component (faces sharing a corner), the largest
+    /// component's id, and per input vertex whether it is on a hole's rim; computed when first
+    /// needed ([`Context::beyond_cut`]).
+    components: std::sync::OnceLock<(Vec<u32>, u32)>,
+    /// Per input vertex, whether it is on a hole's rim (only built when the input has pieces
+    /// apart from the body).
+    rims: std::sync::OnceLock<Vec<bool>>,
 }
 
 /// The usual search radius as a fraction of the geodesic diameter of the body (about 3.6 cm
@@ -278,6 +285,8 @@ impl<'a> Context<'a> {
             neighbours,
             head_centre: None,
             torso_centre: None,
+            components: std::sync::OnceLock::new(),
+            rims: std::sync::OnceLock::new(),
         }
     }
 
@@ -471,13 +480,187 @@ impl<'a> Context<'a> {
             let t = 1.0 - d2 / r2;
             cands.push((p, height.at(p), t * t));
         }
-        soft_argmax(&cands, self.temperature_share * radius)
+        let refined = soft_argmax(&cands, self.temperature_share * radius)?;
+        if rule == Rule::Toe {
+            // beyond the cut along the foot's own axis (ankle to toe), not the body's front: an
+            // out-turned foot's little toes are further front than the big toe
+            let o = if side == Side::Right { 1 } else { 0 };
+            let axis = self
+                .junction(SHANK + o, FOOT + o)
+                .and_then(|a| (refined - a).try_normalize());
+            if let Some(axis) = axis {
+                if let Some(x) = self.beyond_cut(refined, Height::Along(axis), &allowed) {
+                    return Some(x);
+                }
+            }
+        }
+        Some(refined)
     }
+
+    /// The extremity on a piece of the input that a hole cut off the body, when there is one
+    /// just beyond the refined point `x`: the repair keeps only the body's largest component
+    /// for the working mesh, so toes separated from the foot by a band of holes (the soles and
+    /// toes of standing scans are poorly seen) are not on it, and the rule's arg-max stops at
+    /// the cut. A piece counts when it lies wholly within [`CUT_REACH`] of `x`, comes within
+    /// [`CUT_GAP`] of the rest of the body, is nearest to a working vertex of the landmark's
+    /// own segments, and reaches further than `x` along the rule's height; the landmark is then
+    /// the soft arg-max of the height over those pieces. Floor remnants and other debris are
+    /// larger than the reach or further than the gap.
+    pub fn beyond_cut(&self, x: DVec3, height: Height, allowed: &[i32]) -> Option<DVec3> {
+        let reach = CUT_REACH * self.diameter;
+        let gap = CUT_GAP * self.diameter;
+        let (comp, main) = self.components.get_or_init(|| {
+            let c = face_components(self.input);
+            let mut count = std::collections::HashMap::<u32, usize>::new();
+            for &k in &c {
+                if k != u32::MAX {
+                    *count.entry(k).or_default() += 1;
+                }
+            }
+            let main = count
+                .iter()
+                .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)))
+                .map(|(&k, _)| k)
+                .unwrap_or(u32::MAX);
+            (c, main)
+        });
+        if comp.iter().all(|&k| k == *main || k == u32::MAX) {
+            return None;
+        }
+        // only where the body ends at a hole's rim next to x: a toe on whole skin stays
+        let rim = self
+            .rims
+            .get_or_init(|| bodymark_mesh::topology::Topology::new(self.input).boundary_vertices());
+        let at_rim = (self.radius("toe_l") * 1.5).powi(2);
+        if !self
+            .input
+            .positions
+            .iter()
+            .enumerate()
+            .any(|(v, &p)| rim[v] && comp[v] == *main && (p - x).length_squared() <= at_rim)
+        {
+            return None;
+        }
+        let h0 = height.at(x);
+        let min_ahead = 0.5 * self.radius("toe_l");
+        let r2 = reach * reach;
+        // pieces near x: id -> (vertices, any vertex outside the reach)
+        let mut pieces: std::collections::BTreeMap<u32, (Vec<DVec3>, bool)> = Default::default();
+        let mut body_near: Vec<DVec3> = Vec::new();
+        for (v, &p) in self.input.positions.iter().enumerate() {
+            let k = comp[v];
+            if k == u32::MAX {
+                continue;
+            }
+            let d2 = (p - x).length_squared();
+            if k == *main {
+                if d2 < (reach + gap) * (reach + gap) {
+                    body_near.push(p);
+                }
+                continue;
+            }
+            if d2 < r2 {
+                pieces.entry(k).or_default().0.push(p);
+            }
+        }
+        if pieces.is_empty() {
+            return None;
+        }
+        // a piece that reaches out of the sphere is not a toe (a floor remnant, another limb)
+        for (v, &p) in self.input.positions.iter().enumerate() {
+            if let Some(e) = pieces.get_mut(&comp[v]) {
+                if (p - x).length_squared() >= r2 {
+                    e.1 = true;
+                }
+            }
+        }
+        let local: Vec<u32> = (0..self.working.vertex_count() as u32)
+            .filter(|&v| (self.working.positions[v as usize] - x).length() < reach + gap)
+            .collect();
+        let label_of = |p: DVec3| -> i32 {
+            let mut best = (f64::INFINITY, u32::MAX);
+            for &v in &local {
+                let d = (self.working.positions[v as usize] - p).length_squared();
+                if d < best.0 || (d == best.0 && v < best.1) {
+                    best = (d, v);
+                }
+            }
+            self.parts.get(best.1 as usize).copied().unwrap_or(-1)
+        };
+        let mut cands: Vec<(DVec3, f64, f64)> = Vec::new();
+        for (pts, outside) in pieces.values() {
+            if *outside || pts.len() < MIN_PIECE_VERTICES {
+                continue;
+            }
+            let near_body = pts.iter().any(|p| {
+                body_near
+                    .iter()
+                    .any(|b| (*b - *p).length_squared() <= gap * gap)
+            });
+            let centre = pts.iter().fold(DVec3::ZERO, |a, &b| a + b) / pts.len() as f64;
+            let ahead = pts.iter().any(|&p| height.at(p) > h0 + min_ahead);
+            if near_body && ahead && allowed.contains(&label_of(centre)) {
+                cands.extend(pts.iter().map(|&p| (p, height.at(p), 1.0)));
+            }
+        }
+        if cands.is_empty() {
+            return None;
+        }
+        soft_argmax(&cands, self.temperature_share * self.radius("toe_l"))
+            .filter(|y| height.at(*y) > h0 + min_ahead)
+    }
+}
+
+/// How far beyond the refined toe a piece cut off by holes is looked for, as a fraction of
+/// the body's geodesic diameter (about 7 cm; on 20 synthetic scans with 6-camera holes the
+/// toes were cut 2–7 cm from the rest of the foot).
+pub const CUT_REACH: f64 = 0.04;
+/// The widest hole between such a piece and the rest of the body, as a fraction of the
+/// diameter (about 2.7 cm).
+pub const CUT_GAP: f64 = 0.015;
+/// The fewest vertices of a piece within the reach (fewer is a speck of noise).
+const MIN_PIECE_VERTICES: usize = 4;
+
+/// Per vertex, the id of its connected component (vertices joined by faces; union–find),
+/// `u32::MAX` for a vertex of no face.
+pub fn face_components(mesh: &Mesh) -> Vec<u32> {
+    let n = mesh.vertex_count();
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn find(parent: &mut [u32], mut a: u32) -> u32 {
+        while parent[a as usize] != a {
+            let g = parent[parent[a as usize] as usize];
+            parent[a as usize] = g;
+            a = g;
+        }
+        a
+    }
+    let mut used = vec![false; n];
+    for f in &mesh.faces {
+        for k in 0..3 {
+            used[f[k] as usize] = true;
+        }
+        for k in 1..3 {
+            let (a, b) = (find(&mut parent, f[0]), find(&mut parent, f[k]));
+            if a != b {
+                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+                parent[hi as usize] = lo;
+            }
+        }
+    }
+    (0..n as u32)
+        .map(|v| {
+            if used[v as usize] {
+                find(&mut parent, v)
+            } else {
+                u32::MAX
+            }
+        })
+        .collect()
 }
 
 /// A rule's height function.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Height {
+pub enum Height {
     /// `x · d`.
     Along(DVec3),
     /// `|x − c|`.
@@ -820,6 +1003,71 @@ mod tests {
         // No rule, or a segment that is not there: nothing.
         assert!(ctx.refine("navel", x0).is_none());
         assert!(ctx.refine("toe_l", x0).is_none());
+    }
+
+    /// A flat "foot" (a grid along +X, the front; its first 2 cm labelled shank) and, in the
+    /// input only, a piece `gap` ahead of it, `len` long: the toes cut off by a hole.
+    fn cut_foot(gap: f64, len: f64) -> (Mesh, Mesh, Vec<i32>, Vec<Vec<u32>>) {
+        let foot = bodymark_mesh::shapes::grid(21, 9, 0.10, 0.04);
+        let parts: Vec<i32> = foot
+            .positions
+            .iter()
+            .map(|p| if p.x < 0.02 { SHANK } else { FOOT })
+            .collect();
+        let mut nb = vec![Vec::new(); foot.vertex_count()];
+        for &[a, b, c] in &foot.faces {
+            for (x, y) in [(a, b), (b, c), (c, a)] {
+                nb[x as usize].push(y);
+                nb[y as usize].push(x);
+            }
+        }
+        let mut piece = bodymark_mesh::shapes::grid(7, 5, len, 0.02);
+        for p in &mut piece.positions {
+            *p += DVec3::new(0.10 + gap, 0.01, 0.0);
+        }
+        let mut input = foot.clone();
+        let n = input.vertex_count() as u32;
+        input.positions.extend(piece.positions);
+        input
+            .faces
+            .extend(piece.faces.iter().map(|f| [f[0] + n, f[1] + n, f[2] + n]));
+        (input, foot, parts, nb)
+    }
+
+    #[test]
+    fn a_toe_cut_off_by_a_hole_is_found_on_its_piece_and_debris_is_not_taken() {
+        // front +X, up +Z, left +Y; diameter 1.75: reach 7 cm, gap 2.6 cm, radius 1.75 cm
+        let axes = Axes {
+            up: DVec3::Z,
+            front: DVec3::X,
+            left: DVec3::Y,
+        };
+        let x0 = DVec3::new(0.095, 0.02, 0.0);
+        let refine = |gap: f64, len: f64| {
+            let (input, foot, parts, nb) = cut_foot(gap, len);
+            Context::new(&input, &foot, &parts, &nb, axes, 1.75)
+                .refine("toe_l", x0)
+                .unwrap()
+        };
+        // toes 2 cm beyond the cut, 3 cm long: the toe is at their front
+        let x = refine(0.02, 0.03);
+        assert!(x.x > 0.14 && x.x <= 0.15 + 1e-9, "{x}");
+        // without the piece the toe stays at the foot's front edge
+        let (_, foot, parts, nb) = cut_foot(0.02, 0.03);
+        let alone = Context::new(&foot, &foot, &parts, &nb, axes, 1.75)
+            .refine("toe_l", x0)
+            .unwrap();
+        assert!(alone.x > 0.09 && alone.x <= 0.10 + 1e-9, "{alone}");
+        // a piece beyond the widest gap, or one reaching out of the search (a floor
+        // remnant), is not a toe
+        assert!((refine(0.04, 0.02) - alone).length() < 1e-12);
+        assert!((refine(0.02, 0.20) - alone).length() < 1e-12);
+        // the components: two, the foot the larger
+        let (input, ..) = cut_foot(0.02, 0.03);
+        let c = face_components(&input);
+        assert_eq!(c[0], c[188]);
+        assert_ne!(c[0], c[189]);
+        assert_eq!(c[189], c[input.vertex_count() - 1]);
     }
 
     #[test]
