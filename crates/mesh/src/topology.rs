@@ -137,6 +137,35 @@ impl UnionFind {
     }
 }
 
+/// Per vertex, the id of its connected component (vertices joined by faces), the lowest vertex
+/// index of the component; `u32::MAX` for a vertex of no face. One union–find pass over the
+/// faces, without building the [`Topology`] (for a quick look at whether a mesh is in pieces).
+pub fn vertex_components(mesh: &Mesh) -> Vec<u32> {
+    let n = mesh.vertex_count();
+    let mut uf = UnionFind::new(n);
+    let mut used = vec![false; n];
+    for f in &mesh.faces {
+        for &v in f {
+            if let Some(u) = used.get_mut(v as usize) {
+                *u = true;
+            }
+        }
+        if f.iter().all(|&v| (v as usize) < n) {
+            uf.union(f[0], f[1]);
+            uf.union(f[0], f[2]);
+        }
+    }
+    (0..n as u32)
+        .map(|v| {
+            if used[v as usize] {
+                uf.find(v)
+            } else {
+                u32::MAX
+            }
+        })
+        .collect()
+}
+
 impl Topology {
     /// Build the connectivity of `mesh` (which must satisfy the [`Mesh`] invariant).
     pub fn new(mesh: &Mesh) -> Topology {

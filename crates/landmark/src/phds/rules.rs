@@ -228,13 +228,9 @@ pub struct Context<'a> {
     head_centre: Option<DVec3>,
     /// A point of the body's mid-sagittal plane, when mid-line torso landmarks are known.
     torso_centre: Option<DVec3>,
-    /// Per input vertex, its connected component (faces sharing a corner), the largest
-    /// component's id, and per input vertex whether it is on a hole's rim; computed when first
-    /// needed ([`Context::beyond_cut`]).
+    /// Per input vertex, its connected component (faces sharing a corner), and the id of the
+    /// component of largest area; computed when first needed ([`Context::beyond_cut`]).
     components: std::sync::OnceLock<(Vec<u32>, u32)>,
-    /// Per input vertex, whether it is on a hole's rim (only built when the input has pieces
-    /// apart from the body).
-    rims: std::sync::OnceLock<Vec<bool>>,
 }
 
 /// The usual search radius as a fraction of the geodesic diameter of the body (about 3.6 cm
@@ -286,7 +282,6 @@ impl<'a> Context<'a> {
             head_centre: None,
             torso_centre: None,
             components: std::sync::OnceLock::new(),
-            rims: std::sync::OnceLock::new(),
         }
     }
 
@@ -457,16 +452,7 @@ impl<'a> Context<'a> {
         if local.is_empty() {
             return None;
         }
-        let label_of = |p: DVec3| -> i32 {
-            let mut best = (f64::INFINITY, u32::MAX);
-            for &v in &local {
-                let d = (self.working.positions[v as usize] - p).length_squared();
-                if d < best.0 || (d == best.0 && v < best.1) {
-                    best = (d, v);
-                }
-            }
-            self.parts.get(best.1 as usize).copied().unwrap_or(-1)
-        };
+        let label_of = |p: DVec3| self.nearest_label(&local, p);
         let r2 = radius * radius;
         let mut cands: Vec<(DVec3, f64, f64)> = Vec::new();
         for &p in &self.input.positions {
@@ -497,6 +483,19 @@ impl<'a> Context<'a> {
         Some(refined)
     }
 
+    /// The segment label of the working vertex of `local` nearest `p` (the lowest index on a
+    /// tie), `-1` when `local` is empty.
+    fn nearest_label(&self, local: &[u32], p: DVec3) -> i32 {
+        let mut best = (f64::INFINITY, u32::MAX);
+        for &v in local {
+            let d = (self.working.positions[v as usize] - p).length_squared();
+            if d < best.0 || (d == best.0 && v < best.1) {
+                best = (d, v);
+            }
+        }
+        self.parts.get(best.1 as usize).copied().unwrap_or(-1)
+    }
+
     /// The extremity on a piece of the input that a hole cut off the body, when there is one
     /// just beyond the refined point `x`: the repair keeps only the body's largest component
     /// for the working mesh, so toes separated from the foot by a band of holes (the soles and
@@ -506,20 +505,19 @@ impl<'a> Context<'a> {
     /// own segments, and reaches further than `x` along the rule's height; the landmark is then
     /// the soft arg-max of the height over those pieces. Floor remnants and other debris are
     /// larger than the reach or further than the gap.
-    pub fn beyond_cut(&self, x: DVec3, height: Height, allowed: &[i32]) -> Option<DVec3> {
+    fn beyond_cut(&self, x: DVec3, height: Height, allowed: &[i32]) -> Option<DVec3> {
         let reach = CUT_REACH * self.diameter;
         let gap = CUT_GAP * self.diameter;
         let (comp, main) = self.components.get_or_init(|| {
-            let c = face_components(self.input);
-            let mut count = std::collections::HashMap::<u32, usize>::new();
-            for &k in &c {
-                if k != u32::MAX {
-                    *count.entry(k).or_default() += 1;
-                }
+            let c = bodymark_mesh::topology::vertex_components(self.input);
+            let mut area = std::collections::BTreeMap::<u32, f64>::new();
+            for f in &self.input.faces {
+                let [a, b, d] = f.map(|v| self.input.positions[v as usize]);
+                *area.entry(c[f[0] as usize]).or_default() += 0.5 * (b - a).cross(d - a).length();
             }
-            let main = count
+            let main = area
                 .iter()
-                .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)))
+                .max_by(|a, b| a.1.total_cmp(b.1).then(b.0.cmp(a.0)))
                 .map(|(&k, _)| k)
                 .unwrap_or(u32::MAX);
             (c, main)
@@ -527,17 +525,22 @@ impl<'a> Context<'a> {
         if comp.iter().all(|&k| k == *main || k == u32::MAX) {
             return None;
         }
-        // only where the body ends at a hole's rim next to x: a toe on whole skin stays
-        let rim = self
-            .rims
-            .get_or_init(|| bodymark_mesh::topology::Topology::new(self.input).boundary_vertices());
+        // only where the body ends at a hole's rim next to x: a toe on whole skin stays (an
+        // edge of one face, counted over the faces with a corner that near: all of its faces)
         let at_rim = (self.radius("toe_l") * 1.5).powi(2);
-        if !self
-            .input
-            .positions
+        let near = |v: u32| (self.input.positions[v as usize] - x).length_squared() <= at_rim;
+        let mut edges = std::collections::HashMap::<(u32, u32), u32>::new();
+        for f in &self.input.faces {
+            if comp[f[0] as usize] == *main && f.iter().any(|&v| near(v)) {
+                for k in 0..3 {
+                    let (a, b) = (f[k], f[(k + 1) % 3]);
+                    *edges.entry((a.min(b), a.max(b))).or_default() += 1;
+                }
+            }
+        }
+        if !edges
             .iter()
-            .enumerate()
-            .any(|(v, &p)| rim[v] && comp[v] == *main && (p - x).length_squared() <= at_rim)
+            .any(|(&(a, b), &n)| n == 1 && (near(a) || near(b)))
         {
             return None;
         }
@@ -577,29 +580,25 @@ impl<'a> Context<'a> {
         let local: Vec<u32> = (0..self.working.vertex_count() as u32)
             .filter(|&v| (self.working.positions[v as usize] - x).length() < reach + gap)
             .collect();
-        let label_of = |p: DVec3| -> i32 {
-            let mut best = (f64::INFINITY, u32::MAX);
-            for &v in &local {
-                let d = (self.working.positions[v as usize] - p).length_squared();
-                if d < best.0 || (d == best.0 && v < best.1) {
-                    best = (d, v);
-                }
-            }
-            self.parts.get(best.1 as usize).copied().unwrap_or(-1)
-        };
+        let label_of = |p: DVec3| self.nearest_label(&local, p);
         let mut cands: Vec<(DVec3, f64, f64)> = Vec::new();
         for (pts, outside) in pieces.values() {
             if *outside || pts.len() < MIN_PIECE_VERTICES {
                 continue;
             }
-            let near_body = pts.iter().any(|p| {
-                body_near
-                    .iter()
-                    .any(|b| (*b - *p).length_squared() <= gap * gap)
-            });
             let centre = pts.iter().fold(DVec3::ZERO, |a, &b| a + b) / pts.len() as f64;
-            let ahead = pts.iter().any(|&p| height.at(p) > h0 + min_ahead);
-            if near_body && ahead && allowed.contains(&label_of(centre)) {
+            if !pts.iter().any(|&p| height.at(p) > h0 + min_ahead)
+                || !allowed.contains(&label_of(centre))
+            {
+                continue;
+            }
+            // within the gap of the body, but apart from it: a piece that touches the body
+            // (vertices split along a seam of the file) is the body itself
+            let nearest = pts
+                .iter()
+                .flat_map(|p| body_near.iter().map(move |b| (*b - *p).length_squared()))
+                .fold(f64::INFINITY, f64::min);
+            if nearest <= gap * gap && nearest > (SEAM * self.diameter).powi(2) {
                 cands.extend(pts.iter().map(|&p| (p, height.at(p), 1.0)));
             }
         }
@@ -618,49 +617,15 @@ pub const CUT_REACH: f64 = 0.04;
 /// The widest hole between such a piece and the rest of the body, as a fraction of the
 /// diameter (about 2.7 cm).
 pub const CUT_GAP: f64 = 0.015;
+/// Pieces closer than this to the body (fraction of the diameter) touch it: split vertices
+/// of a seam, not a hole.
+const SEAM: f64 = 1e-4;
 /// The fewest vertices of a piece within the reach (fewer is a speck of noise).
 const MIN_PIECE_VERTICES: usize = 4;
 
-/// Per vertex, the id of its connected component (vertices joined by faces; union–find),
-/// `u32::MAX` for a vertex of no face.
-pub fn face_components(mesh: &Mesh) -> Vec<u32> {
-    let n = mesh.vertex_count();
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn find(parent: &mut [u32], mut a: u32) -> u32 {
-        while parent[a as usize] != a {
-            let g = parent[parent[a as usize] as usize];
-            parent[a as usize] = g;
-            a = g;
-        }
-        a
-    }
-    let mut used = vec![false; n];
-    for f in &mesh.faces {
-        for k in 0..3 {
-            used[f[k] as usize] = true;
-        }
-        for k in 1..3 {
-            let (a, b) = (find(&mut parent, f[0]), find(&mut parent, f[k]));
-            if a != b {
-                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-                parent[hi as usize] = lo;
-            }
-        }
-    }
-    (0..n as u32)
-        .map(|v| {
-            if used[v as usize] {
-                find(&mut parent, v)
-            } else {
-                u32::MAX
-            }
-        })
-        .collect()
-}
-
 /// A rule's height function.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Height {
+enum Height {
     /// `x · d`.
     Along(DVec3),
     /// `|x − c|`.
@@ -1062,9 +1027,20 @@ mod tests {
         // remnant), is not a toe
         assert!((refine(0.04, 0.02) - alone).length() < 1e-12);
         assert!((refine(0.02, 0.20) - alone).length() < 1e-12);
+        // the right foot (segments shank_r, foot_r) the same
+        let (input, foot, parts, nb) = cut_foot(0.02, 0.03);
+        let parts_r: Vec<i32> = parts.iter().map(|&p| p + 1).collect();
+        let r = Context::new(&input, &foot, &parts_r, &nb, axes, 1.75)
+            .refine("toe_r", x0)
+            .unwrap();
+        assert!((r - x).length() < 1e-12, "{r}");
+        // a piece touching the foot (split vertices of a seam) is the foot: only the rule's
+        // own 1.75 cm, not the piece's front at 13 cm
+        let seam = refine(0.0, 0.03);
+        assert!(seam.x < 0.11, "{seam}");
         // the components: two, the foot the larger
         let (input, ..) = cut_foot(0.02, 0.03);
-        let c = face_components(&input);
+        let c = bodymark_mesh::topology::vertex_components(&input);
         assert_eq!(c[0], c[188]);
         assert_ne!(c[0], c[189]);
         assert_eq!(c[189], c[input.vertex_count() - 1]);
