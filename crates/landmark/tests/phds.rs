@@ -327,3 +327,53 @@ fn position_blocks_are_invariant_to_rigid_motion_and_scale() {
         "left limbs lie to the subject's left ({mean_left})"
     );
 }
+
+#[test]
+fn a_holed_scan_takes_each_landmark_from_the_open_or_the_capped_scan() {
+    use bodymark_landmark::phds::{builtin_phds, FROM_OPEN_SCAN};
+    let model = builtin_phds().unwrap();
+    let body = bodymark_mesh::io::read(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/body.ply"),
+    )
+    .unwrap();
+    let stages = |p: &bodymark_landmark::Prediction| -> Vec<String> {
+        p.timings.iter().map(|t| t.stage.clone()).collect()
+    };
+    // A closed body: one detection, the open one.
+    let pred = model.predict(&body).unwrap();
+    let (open, _) = model.predict_with_segmentation(&body).unwrap();
+    assert!(!stages(&pred).iter().any(|s| s == "capped scan"));
+    assert_eq!(pred.landmarks, open.landmarks);
+    // Two holes, at the belly and the back (5 cm across): the landmarks in FROM_OPEN_SCAN
+    // come from the open scan, the rest from the capped one.
+    let navel = open.get("navel").unwrap().position;
+    let back = open.get("neck_back").unwrap().position;
+    let size = body.bounding_box().unwrap().diagonal();
+    let mut holed = body.clone();
+    holed.faces.retain(|f| {
+        f.iter().all(|&v| {
+            let p = holed.positions[v as usize];
+            (p - navel).length() > 0.015 * size && (p - back).length() > 0.015 * size
+        })
+    });
+    assert!(holed.face_count() < body.face_count());
+    let pred = model.predict(&holed).unwrap();
+    assert!(stages(&pred).iter().any(|s| s == "capped scan"));
+    let (open, _) = model.predict_with_segmentation(&holed).unwrap();
+    let (capped, _) = model
+        .predict_with_segmentation_filled(&holed, true)
+        .unwrap();
+    let mut from_open = 0;
+    for d in &pred.landmarks {
+        let want = if FROM_OPEN_SCAN.contains(&d.name) {
+            from_open += 1;
+            open.get(d.name)
+        } else {
+            capped.get(d.name)
+        };
+        assert_eq!(Some(d), want, "{}", d.name);
+    }
+    assert_eq!(from_open, FROM_OPEN_SCAN.len());
+    // the two detections differ, or the test would show nothing
+    assert!(open.landmarks != capped.landmarks);
+}

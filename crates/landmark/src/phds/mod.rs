@@ -986,6 +986,63 @@ pub(crate) fn segment_error(e: bodymark_segment::Error) -> Error {
     }
 }
 
+/// Landmarks that the detector finds better on a scan with holes as it is than on the same
+/// scan with its holes capped ([`Phds::predict_open_and_capped`]). Chosen by symmetric pair on
+/// 30 synthetic scans with 6-camera holes, noise and units (seed 41; not the seed-17 sets it is
+/// reported on): mean error open vs capped, elbows 12.5–17.8 vs 23.1–40.2 mm, ankles 13.7/20.2
+/// vs 19.4/22.5, iliac crests 15.9/15.1 vs 16.4/18.6, inner knees 12.2/12.1 vs 13.3/12.4,
+/// nipples 8.8/8.4 vs 8.8/9.5; every other landmark was better capped
+/// (`reports/real/refinement.md`, "Holes").
+pub const FROM_OPEN_SCAN: [&str; 12] = [
+    "elbow_l",
+    "elbow_r",
+    "elbow_inner_l",
+    "elbow_inner_r",
+    "ankle_l",
+    "ankle_r",
+    "iliocristale_l",
+    "iliocristale_r",
+    "knee_inner_l",
+    "knee_inner_r",
+    "nipple_l",
+    "nipple_r",
+];
+
+/// The landmarks of the capped scan, with those of [`FROM_OPEN_SCAN`] (and any the capped scan
+/// missed) from the open one; the warnings of both (the open scan's first), the open scan's
+/// timings and the capped scan's total as `capped scan`.
+fn merge_open_and_capped(open: Prediction, capped: Prediction, capped_s: f64) -> Prediction {
+    let mut landmarks = Vec::with_capacity(open.landmarks.len());
+    for d in &open.landmarks {
+        let take_open = FROM_OPEN_SCAN.contains(&d.name);
+        match capped.get(d.name) {
+            Some(c) if !take_open => landmarks.push(c.clone()),
+            _ => landmarks.push(d.clone()),
+        }
+    }
+    for c in &capped.landmarks {
+        if open.get(c.name).is_none() && !FROM_OPEN_SCAN.contains(&c.name) {
+            landmarks.push(c.clone());
+        }
+    }
+    let mut warnings = open.warnings;
+    for w in capped.warnings {
+        if !warnings.contains(&w) {
+            warnings.push(w);
+        }
+    }
+    let mut timings = open.timings;
+    timings.push(StageTime {
+        stage: "capped scan".into(),
+        seconds: capped_s,
+    });
+    Prediction {
+        landmarks,
+        warnings,
+        timings,
+    }
+}
+
 /// Geodesic diameter estimate: two Dijkstra sweeps on the edge graph.
 pub(crate) fn approximate_diameter(mesh: &Mesh) -> f64 {
     use bodymark_spectral::geodesic::dijkstra;
@@ -1018,8 +1075,11 @@ impl Landmarker for Phds {
     /// the result (see [`Phds::predict_segmented`]).
     /// The segmenter runs on this model's working mesh and hands back its Laplace–Beltrami
     /// eigenpairs, so they are computed once for both.
+    /// On a scan with holes the landmarks come from the scan with its holes capped as well
+    /// ([`Phds::predict_open_and_capped`]).
     fn predict(&self, mesh: &Mesh) -> Result<Prediction> {
-        self.predict_with_segmentation(mesh).map(|(p, _)| p)
+        let body = crate::PreparedBody::new(mesh, self.prepare_options())?;
+        self.predict_open_and_capped(&body)
     }
 
     fn preparation(&self) -> Option<crate::PrepareOptions> {
@@ -1028,7 +1088,7 @@ impl Landmarker for Phds {
 
     fn predict_prepared(&self, body: &crate::PreparedBody<'_>) -> Result<Prediction> {
         if body.options.serves(&self.prepare_options()) {
-            self.predict_on(body)
+            self.predict_open_and_capped(body)
         } else {
             self.predict(body.input)
         }
@@ -1099,6 +1159,52 @@ impl Phds {
         let body = crate::PreparedBody::new(mesh, options)?;
         let pred = self.predict_on(&body)?;
         Ok((pred, body.segmentation))
+    }
+
+    /// The prediction on `body` (prepared without hole filling), and where its working mesh
+    /// has holes, on the scan with its holes capped as well: each landmark then comes from the
+    /// capped scan, except those in [`FROM_OPEN_SCAN`]. Holes change the Laplace–Beltrami
+    /// spectrum and the descriptors far from them, which the model never saw in training;
+    /// caps restore most of it. When capping is refused (caps over
+    /// [`working_mesh::MAX_CAP_SHARE`] of the area: a one-sided scan) or fails, the open
+    /// prediction stands.
+    ///
+    /// # Errors
+    /// As [`Landmarker::predict`] (of the open scan).
+    pub fn predict_open_and_capped(&self, body: &crate::PreparedBody<'_>) -> Result<Prediction> {
+        let open = self.predict_on(body)?;
+        if body.options.fill_holes
+            || !bodymark_mesh::topology::Topology::new(&body.working.mesh)
+                .boundary_vertices()
+                .iter()
+                .any(|&b| b)
+        {
+            return Ok(open);
+        }
+        let t = std::time::Instant::now();
+        let options = crate::PrepareOptions {
+            fill_holes: true,
+            ..body.options
+        };
+        let capped = match crate::PreparedBody::new(body.input, options) {
+            Ok(b) if b.working.filled_holes > 0 => self.predict_on(&b),
+            Ok(_) => return Ok(open),
+            Err(e) => Err(e),
+        };
+        let capped = match capped {
+            Ok(c) => c,
+            Err(e) => {
+                log::info!(
+                    "phds: the hole-capped scan failed ({e}); the open scan's landmarks stand"
+                );
+                return Ok(open);
+            }
+        };
+        Ok(merge_open_and_capped(
+            open,
+            capped,
+            t.elapsed().as_secs_f64(),
+        ))
     }
 
     /// Prediction on a body prepared with options that serve this model.
