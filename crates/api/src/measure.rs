@@ -112,8 +112,13 @@ pub fn measure(
         )
     } else {
         let phds = bodymark_landmark::phds::builtin_phds()?;
-        let (pred, seg) = phds
-            .predict_with_segmentation(mesh)
+        // the landmarks as `bodymark detect` finds them (on a holed scan, from the open and the
+        // hole-capped scan), the parts from the open scan's segmentation
+        let (pred, seg) = bodymark_landmark::PreparedBody::new(mesh, phds.prepare_options())
+            .and_then(|body| {
+                let pred = phds.predict_open_and_capped(&body)?;
+                Ok((pred, body.segmentation))
+            })
             .with_context(|| format!("finding the landmarks of {label}"))?;
         warnings.extend(pred.warnings.iter().cloned());
         let parts = labels_to_input(mesh, &seg.working.mesh, &seg.working.parts14);

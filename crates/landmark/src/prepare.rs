@@ -99,10 +99,25 @@ impl<'a> PreparedBody<'a> {
     /// [`Error::Input`] for empty or tiny meshes and meshes the segmenter rejects.
     pub fn new(input: &'a Mesh, options: PrepareOptions) -> Result<PreparedBody<'a>> {
         let t = Instant::now();
-        let mut segmenter = bodymark_segment::Segmenter::default_model()
-            .map_err(|e| Error::Other(format!("the embedded segmenter: {e}")))?;
         let working = WorkingMesh::with_fill(input, options.working_vertices, options.fill_holes)?;
         let resample_s = t.elapsed().as_secs_f64();
+        Self::from_working(input, options, working, resample_s)
+    }
+
+    /// [`PreparedBody::new`] from a working mesh already made from `input` with `options`
+    /// ([`WorkingMesh::with_fill`], which took `resample_s` seconds), for a caller that looks at
+    /// the working mesh before paying for the segmentation.
+    ///
+    /// # Errors
+    /// As [`PreparedBody::new`].
+    pub fn from_working(
+        input: &'a Mesh,
+        options: PrepareOptions,
+        working: WorkingMesh,
+        resample_s: f64,
+    ) -> Result<PreparedBody<'a>> {
+        let mut segmenter = bodymark_segment::Segmenter::default_model()
+            .map_err(|e| Error::Other(format!("the embedded segmenter: {e}")))?;
         let t = Instant::now();
         let mut so = segmenter.options().clone();
         so.keep_eigenpairs = options.eigenpairs;

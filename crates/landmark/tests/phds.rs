@@ -374,6 +374,6 @@ fn a_holed_scan_takes_each_landmark_from_the_open_or_the_capped_scan() {
         assert_eq!(Some(d), want, "{}", d.name);
     }
     assert_eq!(from_open, FROM_OPEN_SCAN.len());
-    // the two detections differ, or the test would show nothing
-    assert!(open.landmarks != capped.landmarks);
+    // the merged detection is not the open one, or the test would show nothing
+    assert!(pred.landmarks != open.landmarks);
 }

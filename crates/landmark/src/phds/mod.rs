@@ -1008,28 +1008,41 @@ pub const FROM_OPEN_SCAN: [&str; 12] = [
     "nipple_r",
 ];
 
-/// The landmarks of the capped scan, with those of [`FROM_OPEN_SCAN`] (and any the capped scan
-/// missed) from the open one; the warnings of both (the open scan's first), the open scan's
-/// timings and the capped scan's total as `capped scan`.
-fn merge_open_and_capped(open: Prediction, capped: Prediction, capped_s: f64) -> Prediction {
-    let mut landmarks = Vec::with_capacity(open.landmarks.len());
-    for d in &open.landmarks {
-        let take_open = FROM_OPEN_SCAN.contains(&d.name);
-        match capped.get(d.name) {
-            Some(c) if !take_open => landmarks.push(c.clone()),
-            _ => landmarks.push(d.clone()),
-        }
-    }
-    for c in &capped.landmarks {
-        if open.get(c.name).is_none() && !FROM_OPEN_SCAN.contains(&c.name) {
-            landmarks.push(c.clone());
-        }
-    }
-    let mut warnings = open.warnings;
-    for w in capped.warnings {
+/// The landmarks of the capped scan, with those of [`FROM_OPEN_SCAN`] from the open one (each
+/// from the other where one of the two missed it), in the model's order (`names`); the
+/// warnings of both without their low-confidence summaries, which are recomputed on the merged
+/// landmarks as in [`fold_segmentation`] (the capped scan's own warnings marked as such); the
+/// open scan's timings and the capped scan's total as `capped scan`.
+fn merge_open_and_capped(
+    names: &[&'static str],
+    open: Prediction,
+    capped: Prediction,
+    capped_s: f64,
+) -> Prediction {
+    let landmarks: Vec<Detection> = names
+        .iter()
+        .filter_map(|&name| {
+            let (first, second) = if FROM_OPEN_SCAN.contains(&name) {
+                (&open, &capped)
+            } else {
+                (&capped, &open)
+            };
+            first.get(name).or_else(|| second.get(name)).cloned()
+        })
+        .collect();
+    let summary = |w: &String| w.contains("have low confidence");
+    let mut warnings: Vec<String> = open.warnings.into_iter().filter(|w| !summary(w)).collect();
+    for w in capped.warnings.into_iter().filter(|w| !summary(w)) {
         if !warnings.contains(&w) {
-            warnings.push(w);
+            warnings.push(format!("with the holes capped: {w}"));
         }
+    }
+    let low = landmarks.iter().filter(|d| d.confidence < 0.3).count();
+    if !landmarks.is_empty() && low * 2 > landmarks.len() {
+        warnings.push(format!(
+            "{low} of {} landmarks have low confidence: is this a complete human body?",
+            landmarks.len()
+        ));
     }
     let mut timings = open.timings;
     timings.push(StageTime {
@@ -1128,7 +1141,9 @@ impl Phds {
         }
     }
 
-    /// [`Landmarker::predict`], also handing back the segmentation it ran on its working mesh
+    /// The prediction on the scan as it is (without [`Phds::predict_open_and_capped`]'s second
+    /// detection on the hole-capped scan, which [`Landmarker::predict`] adds on holed scans),
+    /// also handing back the segmentation it ran on its working mesh
     /// (labels on the working mesh's vertices, `seg.working.mesh`; the frame in the input's
     /// coordinates), so that callers that need the segments or the frame as well (`bodymark
     /// measure`) do not segment the body a second time.
@@ -1186,8 +1201,14 @@ impl Phds {
             fill_holes: true,
             ..body.options
         };
-        let capped = match crate::PreparedBody::new(body.input, options) {
-            Ok(b) if b.working.filled_holes > 0 => self.predict_on(&b),
+        // the working mesh first: when capping is refused (a one-sided scan) nothing else is
+        // paid for
+        let capped = match WorkingMesh::with_fill(body.input, options.working_vertices, true) {
+            Ok(w) if w.filled_holes > 0 => {
+                let resample_s = t.elapsed().as_secs_f64();
+                crate::PreparedBody::from_working(body.input, options, w, resample_s)
+                    .and_then(|b| self.predict_on(&b))
+            }
             Ok(_) => return Ok(open),
             Err(e) => Err(e),
         };
@@ -1201,6 +1222,7 @@ impl Phds {
             }
         };
         Ok(merge_open_and_capped(
+            &self.landmarks(),
             open,
             capped,
             t.elapsed().as_secs_f64(),
