@@ -992,8 +992,12 @@ pub(crate) fn segment_error(e: bodymark_segment::Error) -> Error {
 /// reported on): mean error open vs capped, elbows 12.5–17.8 vs 23.1–40.2 mm, ankles 13.7/20.2
 /// vs 19.4/22.5, iliac crests 15.9/15.1 vs 16.4/18.6, inner knees 12.2/12.1 vs 13.3/12.4,
 /// nipples 8.8/8.4 vs 8.8/9.5; every other landmark was better capped
-/// (`reports/real/refinement.md`, "Holes").
-pub const FROM_OPEN_SCAN: [&str; 12] = [
+/// (`reports/real/refinement.md`, "Holes"). 6-camera holes hide the head top and the crotch
+/// on every scan, so they were chosen by the measurements that read them, on the same seed-41
+/// scans (`bodymark measure`): the crotch open (crotch height 21.3 vs 31.9 mm, crotch length
+/// 21.9 vs 25.7 mm off), the head top capped (head girth 1.7 vs 4.5 mm off).
+pub const FROM_OPEN_SCAN: [&str; 13] = [
+    "crotch",
     "elbow_l",
     "elbow_r",
     "elbow_inner_l",
