@@ -1192,12 +1192,7 @@ impl Phds {
     /// As [`Landmarker::predict`] (of the open scan).
     pub fn predict_open_and_capped(&self, body: &crate::PreparedBody<'_>) -> Result<Prediction> {
         let open = self.predict_on(body)?;
-        if body.options.fill_holes
-            || !bodymark_mesh::topology::Topology::new(&body.working.mesh)
-                .boundary_vertices()
-                .iter()
-                .any(|&b| b)
-        {
+        if body.options.fill_holes || body.working.holes == 0 {
             return Ok(open);
         }
         let t = std::time::Instant::now();

@@ -24,6 +24,9 @@ pub struct WorkingMesh {
     pub outliers: OutlierReport,
     /// Holes capped before the resampling ([`WorkingMesh::with_fill`]; 0 without).
     pub filled_holes: usize,
+    /// Holes (boundary loops) of the repaired scan before any capping or resampling: the
+    /// scan's own, not rims the resampling may leave.
+    pub holes: usize,
 }
 
 /// Jacobi iterations of the caps' fairing ([`WorkingMesh::with_fill`]).
@@ -122,6 +125,7 @@ impl WorkingMesh {
             dropped_area_fraction: dropped,
             outliers: report.outliers,
             filled_holes: filled,
+            holes: report.boundary_loops,
         })
     }
 
@@ -273,6 +277,7 @@ mod tests {
         let holed = Mesh::new(s.positions.clone(), faces).unwrap();
         let open = WorkingMesh::new(&holed, 1000).unwrap();
         assert_eq!(open.filled_holes, 0);
+        assert_eq!(open.holes, 2);
         assert_eq!(bodymark_mesh::holes::boundary_loops(&open.mesh).len(), 2);
         let capped = WorkingMesh::with_fill(&holed, 1000, true).unwrap();
         assert_eq!(capped.filled_holes, 2);
@@ -297,6 +302,7 @@ mod tests {
         let half = Mesh::new(s.positions.clone(), half).unwrap();
         let w = WorkingMesh::with_fill(&half, 1000, true).unwrap();
         assert_eq!(w.filled_holes, 0);
+        assert_eq!(w.holes, 1);
         assert_eq!(bodymark_mesh::holes::boundary_loops(&w.mesh).len(), 1);
     }
 
