@@ -565,14 +565,9 @@ pub(crate) fn fold_segmentation(
         );
     }
     // The low-confidence summary is recomputed after the segmenter's factors.
-    pred.warnings.retain(|w| !w.contains("have low confidence"));
-    let low = pred.landmarks.iter().filter(|d| d.confidence < 0.3).count();
-    if !pred.landmarks.is_empty() && low * 2 > pred.landmarks.len() {
-        pred.warnings.push(format!(
-            "{low} of {} landmarks have low confidence: is this a complete human body?",
-            pred.landmarks.len()
-        ));
-    }
+    pred.warnings.retain(|w| !is_low_confidence_summary(w));
+    pred.warnings
+        .extend(low_confidence_summary(&pred.landmarks));
     warnings.append(&mut pred.warnings);
     pred.warnings = warnings;
     for st in &mut pred.timings {
@@ -841,13 +836,7 @@ impl Phds {
                 missing_parts.join(", ")
             ));
         }
-        let low = landmarks.iter().filter(|d| d.confidence < 0.3).count();
-        if !landmarks.is_empty() && low * 2 > landmarks.len() {
-            warnings.push(format!(
-                "{low} of {} landmarks have low confidence: is this a complete human body?",
-                landmarks.len()
-            ));
-        }
+        warnings.extend(low_confidence_summary(&landmarks));
         lap("refine", timings);
         Ok(Prediction {
             landmarks,
@@ -1034,20 +1023,21 @@ fn merge_open_and_capped(
             first.get(name).or_else(|| second.get(name)).cloned()
         })
         .collect();
-    let summary = |w: &String| w.contains("have low confidence");
-    let mut warnings: Vec<String> = open.warnings.into_iter().filter(|w| !summary(w)).collect();
-    for w in capped.warnings.into_iter().filter(|w| !summary(w)) {
+    let mut warnings: Vec<String> = open
+        .warnings
+        .into_iter()
+        .filter(|w| !is_low_confidence_summary(w))
+        .collect();
+    for w in capped
+        .warnings
+        .into_iter()
+        .filter(|w| !is_low_confidence_summary(w))
+    {
         if !warnings.contains(&w) {
             warnings.push(format!("with the holes capped: {w}"));
         }
     }
-    let low = landmarks.iter().filter(|d| d.confidence < 0.3).count();
-    if !landmarks.is_empty() && low * 2 > landmarks.len() {
-        warnings.push(format!(
-            "{low} of {} landmarks have low confidence: is this a complete human body?",
-            landmarks.len()
-        ));
-    }
+    warnings.extend(low_confidence_summary(&landmarks));
     let mut timings = open.timings;
     timings.push(StageTime {
         stage: "capped scan".into(),
@@ -1058,6 +1048,23 @@ fn merge_open_and_capped(
         warnings,
         timings,
     }
+}
+
+/// The warning when more than half of `landmarks` have a confidence under 0.3 (the body is
+/// likely incomplete, or not a body).
+fn low_confidence_summary(landmarks: &[Detection]) -> Option<String> {
+    let low = landmarks.iter().filter(|d| d.confidence < 0.3).count();
+    (!landmarks.is_empty() && low * 2 > landmarks.len()).then(|| {
+        format!(
+            "{low} of {} landmarks have low confidence: is this a complete human body?",
+            landmarks.len()
+        )
+    })
+}
+
+/// Whether `w` is a [`low_confidence_summary`] (recomputed when the confidences change).
+fn is_low_confidence_summary(w: &str) -> bool {
+    w.contains("have low confidence")
 }
 
 /// Geodesic diameter estimate: two Dijkstra sweeps on the edge graph.
